@@ -1,0 +1,46 @@
+# The two set-up commands of the README, and the steps behind them.
+#   make demo   install missing deps, build the release preset, run the firmware on the default replay
+#   make test   install missing deps, build, run the test suite; with CI=true also TSan, ASan+UBSan
+#               and the aarch64 cross build under qemu-aarch64
+JOBS ?= $(shell nproc)
+CI ?=
+
+.PHONY: demo test deps build test-release test-tsan test-asan test-cross bench clean
+
+deps:
+	@toolchain/install-deps.sh $(if $(filter true,$(CI)),--cross --sanitize,)
+
+build: deps
+	cmake --preset release
+	cmake --build --preset release -j $(JOBS)
+
+demo: build
+	@tools/demo.sh build/release
+
+test: test-release $(if $(filter true,$(CI)),test-tsan test-asan test-cross,)
+
+test-release: build
+	ctest --preset release -j $(JOBS)
+
+test-tsan: deps
+	cmake --preset tsan
+	cmake --build --preset tsan -j $(JOBS)
+	ctest --preset tsan -j $(JOBS) -L unit
+
+test-asan: deps
+	cmake --preset asan
+	cmake --build --preset asan -j $(JOBS)
+	ctest --preset asan -j $(JOBS) -L unit
+
+test-cross:
+	@toolchain/install-deps.sh --cross
+	toolchain/make-arm64-sysroot.sh build/sysroot-arm64
+	cmake --preset aarch64
+	cmake --build --preset aarch64 -j $(JOBS)
+	ctest --preset aarch64 -j $(JOBS)
+
+bench: build
+	ctest --test-dir build/release -L bench -V
+
+clean:
+	rm -rf build

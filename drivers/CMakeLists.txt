@@ -1,0 +1,3 @@
+# drivers: implementations of the hal/ interfaces, one folder per device family.
+add_subdirectory(fake)
+add_subdirectory(replay)

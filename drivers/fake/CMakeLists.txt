@@ -1,0 +1,1 @@
+# fake: host-test twins of every hal/ interface.

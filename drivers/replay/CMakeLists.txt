@@ -1,0 +1,1 @@
+# replay: EuRoC/ASL dataset reader and writer as hal::Camera / hal::Imu.

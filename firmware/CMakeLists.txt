@@ -1,0 +1,1 @@
+# firmware: wires drivers, estimator and CAN together; the vio-firmware executable.

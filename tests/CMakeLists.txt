@@ -1,0 +1,7 @@
+# Tests sit beside their layer; every CTest case carries a label: unit, hil, faults, fuzz or bench.
+add_subdirectory(rt)
+add_subdirectory(hal)
+add_subdirectory(drivers)
+add_subdirectory(vio_core)
+add_subdirectory(firmware)
+add_subdirectory(tools)

@@ -1,0 +1,1 @@
+# eval: vio-eval, trajectory accuracy (ATE/RPE).

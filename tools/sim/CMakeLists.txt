@@ -1,0 +1,1 @@
+# sim: vio-sim, photometric visual-inertial simulator writing EuRoC datasets.
