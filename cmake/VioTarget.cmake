@@ -36,3 +36,38 @@ function(vio_add_test name)
     PROPERTIES LABELS "${A_LABELS}" TIMEOUT ${A_TIMEOUT}
     WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
 endfunction()
+
+# vio_add_fuzzer(<name> SOURCES <src...> LIBS <lib...> CORPUS <dir>)
+# A libFuzzer target (a source defining LLVMFuzzerTestOneInput). With clang and VIO_FUZZ=ON (preset
+# `fuzz`) it is built with -fsanitize=fuzzer and registered twice: label `fuzz` (a 60 s run from the
+# seed corpus, as CI does) and `fuzz-long` (VIO_FUZZ_LONG_S seconds). With any other compiler the same
+# source is linked against tests/fuzz/replay_corpus_main.cpp and replays the seed corpus and every
+# saved finding as a `unit` regression test.
+option(VIO_FUZZ "Build libFuzzer targets (needs clang)" OFF)
+set(VIO_FUZZ_SECONDS 60 CACHE STRING "Length of the CI fuzz run per target (label fuzz)")
+set(VIO_FUZZ_LONG_S 900 CACHE STRING "Length of the long fuzz run per target (label fuzz-long)")
+function(vio_add_fuzzer name)
+  cmake_parse_arguments(A "" "CORPUS" "SOURCES;LIBS" ${ARGN})
+  if(VIO_FUZZ AND CMAKE_CXX_COMPILER_ID MATCHES "Clang")
+    add_executable(${name} ${A_SOURCES})
+    vio_target_defaults(${name})
+    target_compile_options(${name} PRIVATE -fsanitize=fuzzer,address,undefined)
+    target_link_options(${name} PRIVATE -fsanitize=fuzzer,address,undefined)
+    target_link_libraries(${name} PRIVATE ${A_LIBS})
+    set(_work ${CMAKE_CURRENT_BINARY_DIR}/${name}-corpus)
+    add_test(NAME ${name}.fuzz
+      COMMAND ${CMAKE_COMMAND} -E env sh -c
+        "mkdir -p '${_work}' && exec '$<TARGET_FILE:${name}>' -max_total_time=${VIO_FUZZ_SECONDS} -timeout=10 -rss_limit_mb=2048 -artifact_prefix='${CMAKE_CURRENT_BINARY_DIR}/${name}-' '${_work}' '${A_CORPUS}'")
+    set_tests_properties(${name}.fuzz PROPERTIES LABELS fuzz TIMEOUT 600)
+    add_test(NAME ${name}.fuzz-long
+      COMMAND ${CMAKE_COMMAND} -E env sh -c
+        "mkdir -p '${_work}' && exec '$<TARGET_FILE:${name}>' -max_total_time=${VIO_FUZZ_LONG_S} -timeout=10 -rss_limit_mb=2048 -artifact_prefix='${CMAKE_CURRENT_BINARY_DIR}/${name}-' '${_work}' '${A_CORPUS}'")
+    set_tests_properties(${name}.fuzz-long PROPERTIES LABELS fuzz-long TIMEOUT 7200)
+  else()
+    add_executable(${name} ${A_SOURCES} ${PROJECT_SOURCE_DIR}/tests/fuzz/replay_corpus_main.cpp)
+    vio_target_defaults(${name})
+    target_link_libraries(${name} PRIVATE ${A_LIBS})
+    add_test(NAME ${name}.corpus COMMAND ${name} ${A_CORPUS})
+    set_tests_properties(${name}.corpus PROPERTIES LABELS unit TIMEOUT 120)
+  endif()
+endfunction()
