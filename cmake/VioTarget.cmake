@@ -6,6 +6,11 @@ function(vio_target_defaults target)
     -Wall -Wextra -Wpedantic -Wconversion -Wshadow -Wnon-virtual-dtor -Wold-style-cast
     -Wcast-align -Woverloaded-virtual -Wnull-dereference -Wdouble-promotion -Wformat=2
     -Wimplicit-fallthrough)
+  if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU" AND CMAKE_CXX_COMPILER_VERSION VERSION_LESS 13)
+    # GCC 12 reports -Wrestrict inside libstdc++'s std::string operator+ at -O3, a known false
+    # positive (GCC bug 105329, fixed in 13); it would make every string concatenation an error.
+    target_compile_options(${target} PRIVATE -Wno-restrict)
+  endif()
   if(VIO_WERROR)
     target_compile_options(${target} PRIVATE -Werror)
   endif()

@@ -1,0 +1,71 @@
+#include "cli_options.hpp"
+
+#include <cerrno>
+#include <cmath>
+#include <cstdlib>
+
+namespace vio::firmware {
+
+const char* cli_usage() {
+  return "usage: vio-firmware --replay DIR [--config FILE] [--speed 1|N|max] [--trajectory-out F.tum]\n"
+         "                    [--can-log F.log] [--stats-out F.json] [--quiet]\n"
+         "  --replay DIR        replay a EuRoC/ASL dataset (DIR holds mav0/) through the real-time pipeline\n"
+         "  --config FILE       YAML configuration (optional for a replay: calibration from sensor.yaml)\n"
+         "  --speed S           1 = real time (default), N = N times faster, max = as fast as possible\n"
+         "  --trajectory-out F  write every published pose as TUM lines (t x y z qx qy qz qw)\n"
+         "  --can-log F         write the CAN frames in candump -l format\n"
+         "  --stats-out F       write run statistics as one JSON object at exit\n"
+         "  --quiet             print only errors\n";
+}
+
+CliParse parse_cli(const std::vector<std::string>& args) {
+  CliParse r;
+  CliOptions o;
+  auto fail = [&](const std::string& msg) {
+    r.message = "vio-firmware: " + msg + "\n" + cli_usage();
+    r.exit_code = 2;
+    return r;
+  };
+  for (std::size_t k = 0; k < args.size(); ++k) {
+    const std::string& a = args[k];
+    if (a == "-h" || a == "--help") {
+      r.message = cli_usage();
+      return r;
+    }
+    if (a == "--quiet") {
+      o.quiet = true;
+      continue;
+    }
+    std::string* target = nullptr;
+    std::string speed;
+    if (a == "--replay") target = &o.replay_dir;
+    else if (a == "--config") target = &o.config_file;
+    else if (a == "--trajectory-out") target = &o.trajectory_out;
+    else if (a == "--can-log") target = &o.can_log;
+    else if (a == "--stats-out") target = &o.stats_out;
+    else if (a == "--speed") target = &speed;
+    else return fail("unknown option '" + a + "'");
+    if (k + 1 >= args.size() || args[k + 1].empty()) return fail(a + " needs a value");
+    *target = args[++k];
+    if (a == "--speed") {
+      if (speed == "max") {
+        o.speed = 0.0;
+      } else {
+        char* end = nullptr;
+        errno = 0;
+        const double v = std::strtod(speed.c_str(), &end);
+        if (errno != 0 || end == speed.c_str() || *end != '\0' || !std::isfinite(v) || v <= 0.0) {
+          return fail("--speed expects a positive number or 'max', got '" + speed + "'");
+        }
+        o.speed = v;
+      }
+    }
+  }
+  if (o.replay_dir.empty()) {
+    return fail("no input: give --replay DIR (live sensors come with the board configuration)");
+  }
+  r.options = o;
+  return r;
+}
+
+}  // namespace vio::firmware

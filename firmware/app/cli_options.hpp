@@ -1,0 +1,30 @@
+#pragma once
+// Command line of vio-firmware. The flags are a contract other scripts rely on:
+//   vio-firmware --replay DIR [--config FILE] [--speed 1|N|max] [--trajectory-out F.tum]
+//                [--can-log F.log] [--stats-out F.json]
+#include <optional>
+#include <string>
+#include <vector>
+
+namespace vio::firmware {
+
+struct CliOptions {
+  std::string replay_dir;      // EuRoC/ASL dataset to replay (hardware-in-loop)
+  std::string config_file;     // YAML config; optional for a replay
+  double speed = 1.0;          // multiple of real time; 0 = as fast as the pipeline goes ("max")
+  std::string trajectory_out;  // TUM file of every published pose
+  std::string can_log;         // candump -l log of what would go on the bus
+  std::string stats_out;       // JSON statistics at exit
+  bool quiet = false;
+};
+
+struct CliParse {
+  std::optional<CliOptions> options;  // empty on error or --help
+  std::string message;                // the error, or the usage text for --help
+  int exit_code = 0;                  // 0 for --help, 2 for a usage error
+};
+
+CliParse parse_cli(const std::vector<std::string>& args);
+const char* cli_usage();
+
+}  // namespace vio::firmware

@@ -1,0 +1,103 @@
+#include "run_stats.hpp"
+
+#include <sys/resource.h>
+
+#include <cstdio>
+#include <sstream>
+
+namespace vio::firmware {
+namespace {
+
+std::string num(double v) {
+  char buf[64];
+  std::snprintf(buf, sizeof buf, "%.6g", v);
+  return buf;
+}
+
+std::string percentiles_ms(const rt::LatencyHistogram::Summary& s) {
+  if (s.count == 0) return "null";
+  auto ms = [](std::int64_t ns) { return num(static_cast<double>(ns) * 1e-6); };
+  return "{\"p50\": " + ms(s.p50) + ", \"p99\": " + ms(s.p99) + ", \"p999\": " + ms(s.p999) +
+         ", \"max\": " + ms(s.max) + "}";
+}
+
+std::string escape(const std::string& in) {
+  std::string out;
+  for (const char c : in) {
+    if (c == '"' || c == '\\') {
+      out += '\\';
+      out += c;
+    } else if (static_cast<unsigned char>(c) < 0x20) {
+      char buf[8];
+      std::snprintf(buf, sizeof buf, "\\u%04x", static_cast<unsigned>(static_cast<unsigned char>(c)));
+      out += buf;
+    } else {
+      out += c;
+    }
+  }
+  return out;
+}
+
+}  // namespace
+
+void fill_process_figures(RunStats& s) {
+  rusage ru{};
+  if (getrusage(RUSAGE_SELF, &ru) == 0) {
+    auto sec = [](const timeval& tv) { return static_cast<double>(tv.tv_sec) + static_cast<double>(tv.tv_usec) * 1e-6; };
+    s.cpu_total_s = sec(ru.ru_utime) + sec(ru.ru_stime);
+    s.peak_rss_mb = static_cast<double>(ru.ru_maxrss) / 1024.0;  // ru_maxrss is in KiB on Linux
+  }
+}
+
+std::string to_json(const RunStats& s) {
+  const auto& p = s.pipeline;
+  std::ostringstream o;
+  o << "{\n";
+  o << "  \"frames_in\": " << p.frames_in << ",\n";
+  o << "  \"frames_processed\": " << p.frames_processed << ",\n";
+  o << "  \"frames_dropped\": " << p.frames_dropped << ",\n";
+  o << "  \"imu_in\": " << p.imu_in << ",\n";
+  o << "  \"imu_dropped\": " << p.imu_dropped << ",\n";
+  o << "  \"out_of_order\": " << p.out_of_order << ",\n";
+  o << "  \"poses_out\": " << s.poses_out << ",\n";
+  o << "  \"pose_rate_hz\": " << (s.wall_s > 0 ? num(static_cast<double>(s.poses_out) / s.wall_s) : "null") << ",\n";
+  // Not produced until the estimator and the CAN publisher exist: null, not a made-up zero.
+  o << "  \"can_frames_out\": null,\n  \"can_frames_failed\": null,\n  \"latency_imu_to_can_us\": null,\n";
+  o << "  \"frame_processing_ms\": " << percentiles_ms(s.frame_processing_ns) << ",\n";
+  o << "  \"frame_handoff_ms\": " << percentiles_ms(s.frame_handoff_ns) << ",\n";
+  o << "  \"cpu_s\": {\"total\": " << num(s.cpu_total_s);
+  for (const auto& t : p.thread_cpu) o << ", \"" << escape(t.name) << "\": " << num(t.cpu_s);
+  o << "},\n";
+  o << "  \"wall_s\": " << num(s.wall_s) << ",\n";
+  o << "  \"data_span_s\": " << num(s.data_span_s) << ",\n";
+  o << "  \"peak_rss_mb\": " << num(s.peak_rss_mb) << ",\n";
+  o << "  \"init_time_s\": null,\n  \"reset_count\": 0,\n  \"status_share\": {},\n";
+  o << "  \"threads\": [";
+  for (std::size_t k = 0; k < p.thread_reports.size(); ++k) {
+    o << (k ? ", " : "") << '"' << escape(p.thread_reports[k]) << '"';
+  }
+  o << "]\n}\n";
+  return o.str();
+}
+
+std::string to_summary(const RunStats& s) {
+  const auto& p = s.pipeline;
+  std::ostringstream o;
+  o << "frames: " << p.frames_in << " in, " << p.frames_processed << " processed, " << p.frames_dropped
+    << " dropped\n";
+  o << "imu:    " << p.imu_in << " in, " << p.imu_processed << " processed, " << p.imu_dropped << " dropped, "
+    << p.out_of_order << " out of order\n";
+  o << "data:   " << num(s.data_span_s) << " s of sensor time in " << num(s.wall_s) << " s wall ("
+    << (s.wall_s > 0 ? num(s.data_span_s / s.wall_s) : "-") << "x real time)\n";
+  if (s.frame_handoff_ns.count > 0) {
+    o << "frame hand-off camera->estimator: p50 " << num(static_cast<double>(s.frame_handoff_ns.p50) * 1e-3)
+      << " us, p99 " << num(static_cast<double>(s.frame_handoff_ns.p99) * 1e-3) << " us, max "
+      << num(static_cast<double>(s.frame_handoff_ns.max) * 1e-3) << " us\n";
+  }
+  o << "cpu:    " << num(s.cpu_total_s) << " s total;";
+  for (const auto& t : p.thread_cpu) o << ' ' << t.name << ' ' << num(t.cpu_s) << " s;";
+  o << "\npeak RSS " << num(s.peak_rss_mb) << " MB\n";
+  return o.str();
+}
+
+}  // namespace vio::firmware

@@ -1,0 +1,28 @@
+#pragma once
+// The statistics of one run, written as one JSON object (--stats-out) and as a human summary.
+// Keys are a contract scripts rely on (see docs/stats.md); a figure not measured is null.
+#include <cstdint>
+#include <string>
+
+#include "vio/firmware/sensor_pipeline.hpp"
+#include "vio/rt/latency_histogram.hpp"
+
+namespace vio::firmware {
+
+struct RunStats {
+  SensorPipelineStats pipeline;
+  rt::LatencyHistogram::Summary frame_processing_ns;
+  rt::LatencyHistogram::Summary frame_handoff_ns;
+  double wall_s = 0.0;
+  double cpu_total_s = 0.0;
+  double peak_rss_mb = 0.0;
+  double data_span_s = 0.0;  // dataset time covered by the IMU samples handed on
+  std::uint64_t poses_out = 0;
+};
+
+// Fills wall-independent process figures (CPU, peak RSS) from getrusage.
+void fill_process_figures(RunStats& s);
+std::string to_json(const RunStats& s);
+std::string to_summary(const RunStats& s);
+
+}  // namespace vio::firmware

@@ -1,0 +1,92 @@
+#pragma once
+// SensorPipeline: the real-time threads between the drivers and the estimator.
+//
+//   [imu thread]    hal::Imu::read    --SpscRing<ImuSample>-->  [estimator thread] -> SampleSink
+//   [camera thread] hal::Camera::acquire --SpscRing<QueuedFrame>-->  (merged by t_ns)
+//
+// Hand-offs go only through the lock-free rings; nothing on these threads allocates, locks or does
+// I/O after start (the readers block only inside their driver's read/acquire, with a timeout).
+// Lossless mode (a replay at maximum speed) makes a reader wait for ring space instead of dropping;
+// live sensors never wait: a full ring drops the newest item and counts it.
+#include <atomic>
+#include <cstdint>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "vio/firmware/sample_sink.hpp"
+#include "vio/hal/camera.hpp"
+#include "vio/hal/imu.hpp"
+#include "vio/rt/latency_histogram.hpp"
+#include "vio/rt/rt_thread.hpp"
+
+namespace vio::firmware {
+
+struct SensorPipelineConfig {
+  rt::RtThreadConfig imu_thread{"vio-imu", 0, -1, 64};
+  rt::RtThreadConfig camera_thread{"vio-camera", 0, -1, 64};
+  rt::RtThreadConfig estimator_thread{"vio-estimator", 0, -1, 256};
+  bool lossless = false;  // wait for ring space instead of dropping (replay at max speed)
+};
+
+struct ThreadCpu {
+  std::string name;
+  double cpu_s = 0.0;
+};
+
+struct SensorPipelineStats {
+  std::uint64_t imu_in = 0;            // samples read from the driver
+  std::uint64_t imu_dropped = 0;       // lost in the driver (sequence gaps) or at a full ring
+  std::uint64_t frames_in = 0;         // frames acquired from the driver
+  std::uint64_t frames_dropped = 0;    // lost in the driver or at a full ring
+  std::uint64_t frames_processed = 0;  // frames handed to the sink
+  std::uint64_t imu_processed = 0;     // samples handed to the sink
+  std::uint64_t out_of_order = 0;      // items older than what the sink already had, discarded
+  std::vector<ThreadCpu> thread_cpu;   // filled once the threads have ended
+  std::vector<std::string> thread_reports;
+};
+
+class SensorPipeline {
+ public:
+  SensorPipeline(hal::Imu& imu, hal::Camera& camera, SampleSink& sink, SensorPipelineConfig config);
+  ~SensorPipeline();
+  SensorPipeline(const SensorPipeline&) = delete;
+  SensorPipeline& operator=(const SensorPipeline&) = delete;
+
+  // Starts the drivers and the threads. Returns an empty string, or why it could not start.
+  std::string start();
+  // True once both sources reported end_of_stream and everything was handed to the sink.
+  bool finished() const noexcept { return finished_.load(std::memory_order_acquire); }
+  // Stops the threads and the drivers and joins. Idempotent.
+  void stop();
+
+  SensorPipelineStats stats() const;
+  // CLOCK_MONOTONIC from a frame's acquire() to its hand-off to the sink (ring + merge wait).
+  const rt::LatencyHistogram& frame_handoff_ns() const noexcept { return frame_handoff_ns_; }
+  // Time the sink spent in on_frame().
+  const rt::LatencyHistogram& frame_processing_ns() const noexcept { return frame_processing_ns_; }
+
+ private:
+  struct Rings;
+  void imu_main(rt::StopToken stop);
+  void camera_main(rt::StopToken stop);
+  void estimator_main(rt::StopToken stop);
+
+  hal::Imu& imu_;
+  hal::Camera& camera_;
+  SampleSink& sink_;
+  SensorPipelineConfig config_;
+  std::unique_ptr<Rings> rings_;
+  std::vector<rt::RtThread> threads_;
+
+  std::atomic<bool> imu_done_{false};
+  std::atomic<bool> camera_done_{false};
+  std::atomic<bool> finished_{false};
+  std::atomic<std::uint64_t> imu_in_{0}, imu_ring_dropped_{0}, frames_in_{0}, frames_ring_dropped_{0};
+  std::atomic<std::uint64_t> frames_processed_{0}, imu_processed_{0}, out_of_order_{0};
+  std::atomic<std::int64_t> cpu_ns_[3]{};
+  rt::LatencyHistogram frame_handoff_ns_;
+  rt::LatencyHistogram frame_processing_ns_;
+};
+
+}  // namespace vio::firmware

@@ -1,0 +1,183 @@
+#include "vio/firmware/sensor_pipeline.hpp"
+
+#include <array>
+#include <span>
+#include <utility>
+
+#include "vio/rt/clock.hpp"
+#include "vio/rt/spsc_ring.hpp"
+
+namespace vio::firmware {
+namespace {
+
+// Ring sizes: the IMU ring holds 20 s at 200 Hz so a slow estimator start never drops samples; the
+// frame ring is bounded by the driver's buffer pool anyway (a held frame is a held buffer).
+constexpr std::size_t kImuRingSize = 4096;
+constexpr std::size_t kFrameRingSize = 32;
+constexpr std::int64_t kReadTimeoutNs = 20 * rt::kNsPerMs;
+constexpr std::int64_t kFullRingBackoffNs = 50 * rt::kNsPerUs;
+constexpr std::int64_t kIdleBackoffNs = 200 * rt::kNsPerUs;
+
+struct QueuedFrame {
+  hal::Frame frame;
+  std::int64_t acquired_mono_ns = 0;
+};
+
+}  // namespace
+
+struct SensorPipeline::Rings {
+  rt::SpscRing<hal::ImuSample, kImuRingSize> imu;
+  rt::SpscRing<QueuedFrame, kFrameRingSize> frames;
+};
+
+SensorPipeline::SensorPipeline(hal::Imu& imu, hal::Camera& camera, SampleSink& sink, SensorPipelineConfig config)
+    : imu_(imu), camera_(camera), sink_(sink), config_(std::move(config)), rings_(std::make_unique<Rings>()) {}
+
+SensorPipeline::~SensorPipeline() { stop(); }
+
+std::string SensorPipeline::start() {
+  if (!threads_.empty()) return "pipeline already started";
+  if (const hal::IoStatus s = imu_.start(); s != hal::IoStatus::ok) {
+    return std::string("IMU did not start: ") + hal::to_string(s);
+  }
+  if (const hal::IoStatus s = camera_.start(); s != hal::IoStatus::ok) {
+    imu_.stop();
+    return std::string("camera did not start: ") + hal::to_string(s);
+  }
+  threads_.reserve(3);
+  // The consumer first, so the readers never fill a ring before anyone drains it.
+  threads_.emplace_back(config_.estimator_thread, [this](rt::StopToken t) { estimator_main(t); });
+  threads_.emplace_back(config_.imu_thread, [this](rt::StopToken t) { imu_main(t); });
+  threads_.emplace_back(config_.camera_thread, [this](rt::StopToken t) { camera_main(t); });
+  return {};
+}
+
+void SensorPipeline::stop() {
+  for (auto& t : threads_) t.request_stop();
+  for (auto& t : threads_) {
+    if (t.joinable()) t.join();
+  }
+  if (!threads_.empty()) {
+    camera_.stop();
+    imu_.stop();
+  }
+  // Frames still queued were never handed on: give their buffers back.
+  QueuedFrame q;
+  while (rings_->frames.try_pop(q)) camera_.release(q.frame.buffer_index);
+}
+
+void SensorPipeline::imu_main(rt::StopToken stop) {
+  std::array<hal::ImuSample, 64> batch{};
+  while (!stop.stop_requested()) {
+    std::size_t n = 0;
+    const hal::IoStatus s = imu_.read(std::span<hal::ImuSample>(batch), n, kReadTimeoutNs);
+    if (s == hal::IoStatus::end_of_stream) break;
+    if (s != hal::IoStatus::ok) continue;  // timeout, or an error the driver counts and recovers
+    imu_in_.fetch_add(n, std::memory_order_relaxed);
+    for (std::size_t k = 0; k < n; ++k) {
+      while (!rings_->imu.try_push(batch[k])) {
+        if (!config_.lossless || stop.stop_requested()) {
+          imu_ring_dropped_.fetch_add(1, std::memory_order_relaxed);
+          break;
+        }
+        rt::sleep_for_ns(kFullRingBackoffNs);
+      }
+    }
+  }
+  imu_done_.store(true, std::memory_order_release);
+  cpu_ns_[1].store(rt::thread_cpu_time_ns(), std::memory_order_relaxed);
+}
+
+void SensorPipeline::camera_main(rt::StopToken stop) {
+  while (!stop.stop_requested()) {
+    QueuedFrame q;
+    const hal::IoStatus s = camera_.acquire(q.frame, kReadTimeoutNs);
+    if (s == hal::IoStatus::end_of_stream) break;
+    if (s != hal::IoStatus::ok) continue;
+    q.acquired_mono_ns = rt::monotonic_now_ns();
+    frames_in_.fetch_add(1, std::memory_order_relaxed);
+    while (!rings_->frames.try_push(q)) {
+      if (!config_.lossless || stop.stop_requested()) {
+        camera_.release(q.frame.buffer_index);
+        frames_ring_dropped_.fetch_add(1, std::memory_order_relaxed);
+        break;
+      }
+      rt::sleep_for_ns(kFullRingBackoffNs);
+    }
+  }
+  camera_done_.store(true, std::memory_order_release);
+  cpu_ns_[2].store(rt::thread_cpu_time_ns(), std::memory_order_relaxed);
+}
+
+// Merges the two rings by t_ns. A frame is handed on only once an IMU sample at or after its time
+// has been seen (or the IMU has ended), so the sink always has the IMU up to the frame first.
+void SensorPipeline::estimator_main(rt::StopToken stop) {
+  std::int64_t last_imu_t_ns = INT64_MIN;
+  std::int64_t last_frame_t_ns = INT64_MIN;
+  while (!stop.stop_requested()) {
+    bool progressed = false;
+    // Read the done flags before looking at the rings: a reader sets its flag after its last push.
+    const bool imu_done = imu_done_.load(std::memory_order_acquire);
+    const bool camera_done = camera_done_.load(std::memory_order_acquire);
+    QueuedFrame* qf = rings_->frames.front();
+    const std::int64_t frame_t_ns = qf != nullptr ? qf->frame.info.t_ns : INT64_MAX;
+    // IMU samples up to and including the next frame's time go first.
+    while (hal::ImuSample* s = rings_->imu.front()) {
+      if (s->t_ns > frame_t_ns) break;
+      if (s->t_ns <= last_imu_t_ns) {
+        out_of_order_.fetch_add(1, std::memory_order_relaxed);
+      } else {
+        last_imu_t_ns = s->t_ns;
+        sink_.on_imu(*s);
+        imu_processed_.fetch_add(1, std::memory_order_relaxed);
+      }
+      rings_->imu.pop();
+      progressed = true;
+    }
+    if (qf != nullptr && (last_imu_t_ns >= frame_t_ns || rings_->imu.front() != nullptr || imu_done)) {
+      const std::int64_t t0 = rt::monotonic_now_ns();
+      frame_handoff_ns_.record(t0 - qf->acquired_mono_ns);
+      if (frame_t_ns <= last_frame_t_ns) {
+        out_of_order_.fetch_add(1, std::memory_order_relaxed);
+      } else {
+        last_frame_t_ns = frame_t_ns;
+        sink_.on_frame(qf->frame);
+        frame_processing_ns_.record(rt::monotonic_now_ns() - t0);
+        frames_processed_.fetch_add(1, std::memory_order_relaxed);
+      }
+      camera_.release(qf->frame.buffer_index);
+      rings_->frames.pop();
+      progressed = true;
+    }
+    if (!progressed) {
+      if (imu_done && camera_done && rings_->imu.empty() && rings_->frames.empty()) {
+        finished_.store(true, std::memory_order_release);
+        break;
+      }
+      rt::sleep_for_ns(kIdleBackoffNs);
+    }
+  }
+  cpu_ns_[0].store(rt::thread_cpu_time_ns(), std::memory_order_relaxed);
+}
+
+SensorPipelineStats SensorPipeline::stats() const {
+  SensorPipelineStats s;
+  const hal::ImuStats imu = imu_.stats();
+  const hal::CameraStats cam = camera_.stats();
+  s.imu_in = imu_in_.load(std::memory_order_relaxed);
+  s.imu_dropped = imu.dropped + imu_ring_dropped_.load(std::memory_order_relaxed);
+  s.frames_in = frames_in_.load(std::memory_order_relaxed);
+  s.frames_dropped = cam.dropped + frames_ring_dropped_.load(std::memory_order_relaxed);
+  s.frames_processed = frames_processed_.load(std::memory_order_relaxed);
+  s.imu_processed = imu_processed_.load(std::memory_order_relaxed);
+  s.out_of_order = out_of_order_.load(std::memory_order_relaxed);
+  const char* names[3] = {config_.estimator_thread.name.c_str(), config_.imu_thread.name.c_str(),
+                          config_.camera_thread.name.c_str()};
+  for (int k = 0; k < 3; ++k) {
+    s.thread_cpu.push_back({names[k], static_cast<double>(cpu_ns_[k].load(std::memory_order_relaxed)) * 1e-9});
+  }
+  for (const auto& t : threads_) s.thread_reports.push_back(t.report().to_string());
+  return s;
+}
+
+}  // namespace vio::firmware
