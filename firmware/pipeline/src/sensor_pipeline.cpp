@@ -66,8 +66,23 @@ void SensorPipeline::stop() {
   while (rings_->frames.try_pop(q)) camera_.release(q.frame.buffer_index);
 }
 
+namespace {
+struct SteadyStateScope {
+  explicit SteadyStateScope(void (*hook)(bool)) : hook_(hook) {
+    if (hook_ != nullptr) hook_(true);
+  }
+  ~SteadyStateScope() {
+    if (hook_ != nullptr) hook_(false);
+  }
+  SteadyStateScope(const SteadyStateScope&) = delete;
+  SteadyStateScope& operator=(const SteadyStateScope&) = delete;
+  void (*hook_)(bool);
+};
+}  // namespace
+
 void SensorPipeline::imu_main(rt::StopToken stop) {
   std::array<hal::ImuSample, 64> batch{};
+  const SteadyStateScope steady(config_.steady_state_hook);
   while (!stop.stop_requested()) {
     std::size_t n = 0;
     const hal::IoStatus s = imu_.read(std::span<hal::ImuSample>(batch), n, kReadTimeoutNs);
@@ -89,6 +104,7 @@ void SensorPipeline::imu_main(rt::StopToken stop) {
 }
 
 void SensorPipeline::camera_main(rt::StopToken stop) {
+  const SteadyStateScope steady(config_.steady_state_hook);
   while (!stop.stop_requested()) {
     QueuedFrame q;
     const hal::IoStatus s = camera_.acquire(q.frame, kReadTimeoutNs);
@@ -109,11 +125,14 @@ void SensorPipeline::camera_main(rt::StopToken stop) {
   cpu_ns_[2].store(rt::thread_cpu_time_ns(), std::memory_order_relaxed);
 }
 
-// Merges the two rings by t_ns. A frame is handed on only once an IMU sample at or after its time
-// has been seen (or the IMU has ended), so the sink always has the IMU up to the frame first.
+// Merges the two rings. IMU samples go on as soon as they arrive (never held back for a frame
+// still in flight: the camera's latency is larger than the IMU's), except that once the IMU has
+// covered the frame at the front, later samples wait for it; a frame goes on once a sample at or
+// after its time was handed on (or the IMU ended), so the sink always has the IMU up to a frame.
 void SensorPipeline::estimator_main(rt::StopToken stop) {
   std::int64_t last_imu_t_ns = INT64_MIN;
   std::int64_t last_frame_t_ns = INT64_MIN;
+  const SteadyStateScope steady(config_.steady_state_hook);
   while (!stop.stop_requested()) {
     bool progressed = false;
     // Read the done flags before looking at the rings: a reader sets its flag after its last push.
@@ -121,9 +140,9 @@ void SensorPipeline::estimator_main(rt::StopToken stop) {
     const bool camera_done = camera_done_.load(std::memory_order_acquire);
     QueuedFrame* qf = rings_->frames.front();
     const std::int64_t frame_t_ns = qf != nullptr ? qf->frame.info.t_ns : INT64_MAX;
-    // IMU samples up to and including the next frame's time go first.
+    // IMU samples go first until one at or after the front frame's time has been handed on.
     while (hal::ImuSample* s = rings_->imu.front()) {
-      if (s->t_ns > frame_t_ns) break;
+      if (last_imu_t_ns >= frame_t_ns) break;
       if (s->t_ns <= last_imu_t_ns) {
         out_of_order_.fetch_add(1, std::memory_order_relaxed);
       } else {
@@ -134,7 +153,7 @@ void SensorPipeline::estimator_main(rt::StopToken stop) {
       rings_->imu.pop();
       progressed = true;
     }
-    if (qf != nullptr && (last_imu_t_ns >= frame_t_ns || rings_->imu.front() != nullptr || imu_done)) {
+    if (qf != nullptr && (last_imu_t_ns >= frame_t_ns || imu_done)) {
       const std::int64_t t0 = rt::monotonic_now_ns();
       frame_handoff_ns_.record(t0 - qf->acquired_mono_ns);
       if (frame_t_ns <= last_frame_t_ns) {

@@ -2,7 +2,7 @@
 // SensorPipeline: the real-time threads between the drivers and the estimator.
 //
 //   [imu thread]    hal::Imu::read    --SpscRing<ImuSample>-->  [estimator thread] -> SampleSink
-//   [camera thread] hal::Camera::acquire --SpscRing<QueuedFrame>-->  (merged by t_ns)
+//   [camera thread] hal::Camera::acquire --SpscRing<QueuedFrame>-->  (merged: a frame after the IMU covering it)
 //
 // Hand-offs go only through the lock-free rings; nothing on these threads allocates, locks or does
 // I/O after start (the readers block only inside their driver's read/acquire, with a timeout).
@@ -27,6 +27,9 @@ struct SensorPipelineConfig {
   rt::RtThreadConfig camera_thread{"vio-camera", 0, -1, 64};
   rt::RtThreadConfig estimator_thread{"vio-estimator", 0, -1, 256};
   bool lossless = false;  // wait for ring space instead of dropping (replay at max speed)
+  // Test instrumentation: called on each pipeline thread with true when it enters its steady-state
+  // loop and false when it leaves it (the allocation-guard tests mark real-time sections with it).
+  void (*steady_state_hook)(bool entering) = nullptr;
 };
 
 struct ThreadCpu {

@@ -1,0 +1,134 @@
+// SensorPipeline over the fake drivers: ordered hand-off (each frame after the IMU covering it), exact accounting of every sample and
+// frame, drops counted (not lost silently) when the consumer is slow, and no allocation on the
+// pipeline threads in steady state.
+#include "vio/firmware/sensor_pipeline.hpp"
+
+#include <gtest/gtest.h>
+
+#include <array>
+#include <atomic>
+#include <cstdint>
+#include <optional>
+
+#include "vio/drivers/fake_camera.hpp"
+#include "vio/drivers/fake_imu.hpp"
+#include "vio/hal/clock.hpp"
+#include "vio/rt/alloc_guard.hpp"
+#include "vio/rt/clock.hpp"
+
+namespace {
+
+using vio::firmware::SensorPipeline;
+using vio::firmware::SensorPipelineConfig;
+
+class MonotonicTestClock final : public vio::hal::Clock {
+ public:
+  std::int64_t now_ns() const override { return vio::rt::monotonic_now_ns(); }
+  void sleep_until_ns(std::int64_t t_ns) override { vio::rt::sleep_until_ns(t_ns); }
+};
+
+// Records the merged stream into a preallocated log (no allocation in on_imu/on_frame).
+class LoggingSink final : public vio::firmware::SampleSink {
+ public:
+  struct Entry {
+    std::int64_t t_ns;
+    bool is_frame;
+  };
+  void on_imu(const vio::hal::ImuSample& s) noexcept override { add({s.t_ns, false}); }
+  void on_frame(const vio::hal::Frame& f) noexcept override {
+    add({f.info.t_ns, true});
+    if (frame_delay_ns > 0) vio::rt::sleep_for_ns(frame_delay_ns);
+  }
+  std::size_t size() const { return n_; }
+  const Entry& operator[](std::size_t k) const { return log_[k]; }
+  std::int64_t frame_delay_ns = 0;
+
+ private:
+  void add(Entry e) noexcept {
+    if (n_ < log_.size()) log_[n_++] = e;
+  }
+  std::array<Entry, 8192> log_{};
+  std::size_t n_ = 0;
+};
+
+void run_until_finished(SensorPipeline& p, std::int64_t budget_ns) {
+  const std::int64_t deadline = vio::rt::monotonic_now_ns() + budget_ns;
+  while (!p.finished() && vio::rt::monotonic_now_ns() < deadline) vio::rt::sleep_for_ns(5'000'000);
+}
+
+thread_local std::optional<vio::rt::alloc_guard::ScopedRtSection> t_section;
+void mark_rt_section(bool entering) {
+  if (entering) t_section.emplace();
+  else t_section.reset();
+}
+
+TEST(SensorPipeline, MergesByTimeAndAccountsForEverything) {
+  ASSERT_TRUE(vio::rt::alloc_guard::replacement_active());
+  MonotonicTestClock clock;
+  const std::int64_t t0 = clock.now_ns() + 20'000'000;
+  vio::drivers::FakeImu imu(clock, vio::drivers::FakeImu::stationary(t0, 5'000'000, 200));  // 1 s, 200 Hz
+  vio::drivers::FakeCameraConfig cc;
+  for (int k = 0; k < 20; ++k) cc.schedule_t_ns.push_back(t0 + 2'500'000 + k * 50'000'000LL);  // 20 Hz
+  cc.latency_ns = 3'000'000;
+  vio::drivers::FakeCamera camera(clock, cc);
+  LoggingSink sink;
+  SensorPipelineConfig config;
+  config.steady_state_hook = &mark_rt_section;
+  vio::rt::alloc_guard::reset_rt_section_counters();
+  SensorPipeline pipeline(imu, camera, sink, config);
+  ASSERT_EQ(pipeline.start(), "");
+  run_until_finished(pipeline, 30'000'000'000);
+  ASSERT_TRUE(pipeline.finished());
+  pipeline.stop();
+
+  const auto st = pipeline.stats();
+  EXPECT_EQ(st.imu_in, 200U);
+  EXPECT_EQ(st.imu_processed, 200U);
+  EXPECT_EQ(st.imu_dropped, 0U);
+  // Every scheduled frame is either handed on or counted as dropped; none vanishes.
+  EXPECT_EQ(st.frames_processed + st.frames_dropped, 20U);
+  EXPECT_EQ(st.frames_in, st.frames_processed);
+  EXPECT_GE(st.frames_processed, 1U);
+  EXPECT_EQ(st.out_of_order, 0U);
+  ASSERT_EQ(sink.size(), st.imu_processed + st.frames_processed);
+  // Each stream in strictly increasing time, and every frame comes after the IMU has covered its
+  // time (a sample at or after t_frame was handed on first). IMU samples are not held back for a
+  // frame still in flight (camera latency), so a frame may follow IMU samples newer than itself.
+  std::int64_t last_imu = INT64_MIN;
+  std::int64_t last_frame = INT64_MIN;
+  for (std::size_t k = 0; k < sink.size(); ++k) {
+    if (sink[k].is_frame) {
+      EXPECT_GT(sink[k].t_ns, last_frame) << "entry " << k;
+      EXPECT_GE(last_imu, sink[k].t_ns) << "frame at entry " << k << " before the IMU covered it";
+      last_frame = sink[k].t_ns;
+    } else {
+      EXPECT_GT(sink[k].t_ns, last_imu) << "entry " << k;
+      last_imu = sink[k].t_ns;
+    }
+  }
+  EXPECT_EQ(vio::rt::alloc_guard::rt_section_allocations(), 0U)
+      << "a pipeline thread allocated in its steady-state loop";
+}
+
+TEST(SensorPipeline, SlowConsumerDropsAreCountedNotLost) {
+  MonotonicTestClock clock;
+  const std::int64_t t0 = clock.now_ns() + 10'000'000;
+  vio::drivers::FakeImu imu(clock, vio::drivers::FakeImu::stationary(t0, 5'000'000, 100));
+  vio::drivers::FakeCameraConfig cc;
+  for (int k = 0; k < 100; ++k) cc.schedule_t_ns.push_back(t0 + k * 5'000'000LL);  // 200 Hz frames
+  cc.buffer_count = 64;
+  vio::drivers::FakeCamera camera(clock, cc);
+  LoggingSink sink;
+  sink.frame_delay_ns = 20'000'000;  // 50 frames/s consumer against 200 frames/s
+  SensorPipeline pipeline(imu, camera, sink, SensorPipelineConfig{});
+  ASSERT_EQ(pipeline.start(), "");
+  run_until_finished(pipeline, 60'000'000'000);
+  ASSERT_TRUE(pipeline.finished());
+  pipeline.stop();
+  const auto st = pipeline.stats();
+  EXPECT_EQ(st.frames_processed + st.frames_dropped, 100U);
+  EXPECT_GT(st.frames_dropped, 0U) << "a 4x too slow consumer must cause counted drops";
+  EXPECT_EQ(st.imu_processed, 100U);
+}
+
+}  // namespace
