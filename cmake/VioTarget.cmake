@@ -1,3 +1,7 @@
+option(VIO_FUZZ "Build libFuzzer targets (needs clang)" OFF)
+set(VIO_FUZZ_SECONDS 60 CACHE STRING "Length of the CI fuzz run per target (label fuzz)")
+set(VIO_FUZZ_LONG_S 900 CACHE STRING "Length of the long fuzz run per target (label fuzz-long)")
+
 # vio_target_defaults(<target>): the project's warnings, sanitizers and tuning, attached to one target.
 # Third-party headers come in as SYSTEM includes (imported targets), so -Werror judges our code only.
 function(vio_target_defaults target)
@@ -16,6 +20,11 @@ function(vio_target_defaults target)
   endif()
   if(VIO_NATIVE)
     target_compile_options(${target} PRIVATE -march=native)
+  endif()
+  if(VIO_FUZZ AND CMAKE_CXX_COMPILER_ID MATCHES "Clang")
+    # Coverage instrumentation for libFuzzer in every library, so a fuzzer explores the parser it
+    # links, not only its own entry point; the fuzzer executables add -fsanitize=fuzzer at link.
+    target_compile_options(${target} PRIVATE -fsanitize=fuzzer-no-link)
   endif()
   if(VIO_SANITIZE)
     list(JOIN VIO_SANITIZE "," _san)
@@ -48,16 +57,13 @@ endfunction()
 # seed corpus, as CI does) and `fuzz-long` (VIO_FUZZ_LONG_S seconds). With any other compiler the same
 # source is linked against tests/fuzz/replay_corpus_main.cpp and replays the seed corpus and every
 # saved finding as a `unit` regression test.
-option(VIO_FUZZ "Build libFuzzer targets (needs clang)" OFF)
-set(VIO_FUZZ_SECONDS 60 CACHE STRING "Length of the CI fuzz run per target (label fuzz)")
-set(VIO_FUZZ_LONG_S 900 CACHE STRING "Length of the long fuzz run per target (label fuzz-long)")
 function(vio_add_fuzzer name)
   cmake_parse_arguments(A "" "CORPUS" "SOURCES;LIBS" ${ARGN})
   if(VIO_FUZZ AND CMAKE_CXX_COMPILER_ID MATCHES "Clang")
     add_executable(${name} ${A_SOURCES})
     vio_target_defaults(${name})
-    target_compile_options(${name} PRIVATE -fsanitize=fuzzer,address,undefined)
-    target_link_options(${name} PRIVATE -fsanitize=fuzzer,address,undefined)
+    target_compile_options(${name} PRIVATE -fsanitize=fuzzer)
+    target_link_options(${name} PRIVATE -fsanitize=fuzzer)
     target_link_libraries(${name} PRIVATE ${A_LIBS})
     set(_work ${CMAKE_CURRENT_BINARY_DIR}/${name}-corpus)
     add_test(NAME ${name}.fuzz

@@ -1,0 +1,2 @@
+cam1: {camera_model: omni}
+cam0: !!binary AAAA
