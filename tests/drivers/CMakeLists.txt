@@ -1,1 +1,33 @@
 # Tests of drivers/.
+
+# replay (EuRoC/ASL reader, writer, ReplayImu/ReplayCamera). Real data: ../shared/data beside the
+# source root; tests skip when it is absent.
+set(VIO_REPLAY_TEST_DEFS VIO_SHARED_DATA_DIR="${PROJECT_SOURCE_DIR}/../shared/data")
+vio_add_test(replay_euroc_csv_test LABELS unit SOURCES replay_euroc_csv_test.cpp LIBS vio::drivers_replay)
+vio_add_test(replay_euroc_dataset_test LABELS unit SOURCES replay_euroc_dataset_test.cpp
+  LIBS vio::drivers_replay VioOpenCV::imgcodecs)
+target_compile_definitions(replay_euroc_dataset_test PRIVATE ${VIO_REPLAY_TEST_DEFS})
+vio_add_test(replay_euroc_writer_test LABELS unit SOURCES replay_euroc_writer_test.cpp LIBS vio::drivers_replay)
+target_compile_definitions(replay_euroc_writer_test PRIVATE ${VIO_REPLAY_TEST_DEFS})
+vio_add_test(replay_driver_test LABELS unit SOURCES replay_driver_test.cpp
+  LIBS vio::drivers_replay vio::rt_alloc_guard)
+target_compile_definitions(replay_driver_test PRIVATE ${VIO_REPLAY_TEST_DEFS})
+
+# fake (host-test twins of the hal/ interfaces).
+vio_add_test(fake_clock_test LABELS unit SOURCES fake_clock_test.cpp LIBS vio::drivers_fake)
+vio_add_test(fake_imu_test LABELS unit SOURCES fake_imu_test.cpp LIBS vio::drivers_fake)
+vio_add_test(fake_camera_test LABELS unit SOURCES fake_camera_test.cpp LIBS vio::drivers_fake)
+vio_add_test(fake_can_bus_test LABELS unit SOURCES fake_can_bus_test.cpp LIBS vio::drivers_fake)
+vio_add_test(fake_gpio_test LABELS unit SOURCES fake_gpio_test.cpp LIBS vio::drivers_fake)
+vio_add_test(fake_alloc_test LABELS unit SOURCES fake_alloc_test.cpp
+  LIBS vio::drivers_fake vio::rt_alloc_guard)
+
+# Fuzz targets of the replay parsers; seed corpora and saved findings in tests/fuzz/corpus/<name>/.
+vio_add_fuzzer(replay_euroc_csv_fuzz
+  SOURCES fuzz/replay_euroc_csv_fuzz.cpp
+  LIBS vio::drivers_replay
+  CORPUS ${PROJECT_SOURCE_DIR}/tests/fuzz/corpus/replay_euroc_csv_fuzz)
+vio_add_fuzzer(replay_sensor_yaml_fuzz
+  SOURCES fuzz/replay_sensor_yaml_fuzz.cpp
+  LIBS vio::drivers_replay yaml-cpp
+  CORPUS ${PROJECT_SOURCE_DIR}/tests/fuzz/corpus/replay_sensor_yaml_fuzz)

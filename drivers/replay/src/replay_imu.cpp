@@ -1,0 +1,82 @@
+#include "vio/drivers/replay/replay_imu.hpp"
+
+#include <algorithm>
+#include <limits>
+#include <utility>
+
+#include "vio/rt/clock.hpp"
+
+namespace vio::drivers {
+
+namespace {
+// Max-mode poll period while waiting for the cameras: short against a 5 ms IMU period, long enough
+// not to burn a core.
+constexpr int64_t kPollNs = 50'000;
+}  // namespace
+
+ReplayImu::ReplayImu(std::shared_ptr<const EurocDataset> dataset, ReplayClock& clock)
+    : dataset_(std::move(dataset)), clock_(clock) {
+  publish_complete();
+}
+
+ReplayImu::~ReplayImu() { stop(); }
+
+void ReplayImu::publish_complete() {
+  const auto& rows = dataset_->imu();
+  clock_.publish_imu_complete(next_ < rows.size() ? rows[next_].t_ns - 1 : ReplayClock::kInfinity);
+}
+
+hal::IoStatus ReplayImu::start() {
+  clock_.anchor(replay_start_ns(*dataset_));
+  publish_complete();
+  running_.store(true, std::memory_order_release);
+  return hal::IoStatus::ok;
+}
+
+void ReplayImu::stop() {
+  running_.store(false, std::memory_order_release);
+  clock_.publish_imu_complete(ReplayClock::kInfinity);
+}
+
+hal::IoStatus ReplayImu::read(std::span<hal::ImuSample> out, std::size_t& n_out, int64_t timeout_ns) {
+  n_out = 0;
+  if (!running_.load(std::memory_order_acquire)) return hal::IoStatus::not_started;
+  if (out.empty()) return hal::IoStatus::bad_data;
+  const auto& rows = dataset_->imu();
+  const int64_t deadline = rt::monotonic_now_ns() + std::max<int64_t>(timeout_ns, 0);
+  for (;;) {
+    if (next_ >= rows.size()) return hal::IoStatus::end_of_stream;
+    const int64_t limit = clock_.max_speed() ? clock_.imu_limit_ns() : clock_.now_ns();
+    std::size_t n = 0;
+    while (n < out.size() && next_ + n < rows.size() && rows[next_ + n].t_ns <= limit) {
+      const EurocImuRow& r = rows[next_ + n];
+      hal::ImuSample& s = out[n];
+      s.t_ns = r.t_ns;
+      s.seq = next_ + n;
+      s.gyro_rps = r.gyro_rps;
+      s.accel_mps2 = r.accel_mps2;
+      s.temperature_c = std::numeric_limits<float>::quiet_NaN();  // EuRoC records no temperature
+      ++n;
+    }
+    if (n > 0) {
+      next_ += n;
+      n_out = n;
+      samples_.fetch_add(n, std::memory_order_relaxed);
+      clock_.note_delivered(out[n - 1].t_ns);
+      publish_complete();
+      return hal::IoStatus::ok;
+    }
+    const int64_t now = rt::monotonic_now_ns();
+    if (now >= deadline) return hal::IoStatus::timeout;
+    const int64_t wake = clock_.max_speed() ? now + kPollNs : clock_.monotonic_due_ns(rows[next_].t_ns);
+    (void)rt::sleep_until_ns(std::min(wake, deadline));
+  }
+}
+
+hal::ImuStats ReplayImu::stats() const {
+  hal::ImuStats s;
+  s.samples = samples_.load(std::memory_order_relaxed);
+  return s;
+}
+
+}  // namespace vio::drivers
