@@ -1,0 +1,48 @@
+#pragma once
+// `--faults SPEC`: sensor faults injected into the simulated recording (ground truth stays clean).
+// SPEC is a comma-separated list of key=value; time ranges are "a-b" in seconds from the start of
+// the dataset (a <= b), fractions are in [0, 1]. Range keys may repeat.
+//   drop=F          each camera frame is missing with probability F (both cameras of a stereo pair)
+//   dark=A-B        frames in [A, B] are under-exposed (gain x 0.05)
+//   black=A-B       frames in [A, B] are all zero (sensor read-out failure)
+//   saturate=A-B    frames in [A, B] are over-exposed (gain x 20, clipped at 255)
+//   freeze=A-B      frames in [A, B] repeat the last image before A (stuck driver), new stamps
+//   imu_gap=A-B     no IMU rows in [A, B]
+//   jitter_ms=J     camera stamps get uniform noise in [-J, J] ms (clamped to keep them increasing);
+//                   the image is still rendered at the true time
+//   dup_ts=F        each IMU row repeats the previous row's stamp with probability F (see README:
+//                   written 1 ns after it, because EurocWriter requires strictly increasing stamps)
+//   imu_saturate=A-B  IMU readings in [A, B] hit full scale (a shock): gyro +-kGyroFullScaleRps,
+//                   accel +-kAccelFullScaleMps2, sign alternating per sample
+// All random choices use the seed, so the same seed and spec give the same faults.
+#include <string>
+#include <string_view>
+#include <vector>
+
+namespace vio::tools {
+
+struct TimeRange {
+  double begin_s = 0.0;
+  double end_s = 0.0;
+  bool contains(double t_s) const { return t_s >= begin_s && t_s <= end_s; }
+};
+
+// ADIS16448 full-scale ranges (datasheet rev. C, table 1): +-1000 deg/s, +-18 g.
+inline constexpr double kGyroFullScaleRps = 17.453292519943295;
+inline constexpr double kAccelFullScaleMps2 = 18.0 * 9.80665;
+
+struct FaultSpec {
+  double drop = 0.0;
+  std::vector<TimeRange> dark, black, saturate, freeze, imu_gap, imu_saturate;
+  double jitter_ms = 0.0;
+  double dup_ts = 0.0;
+
+  bool empty() const;
+};
+
+bool in_any(const std::vector<TimeRange>& ranges, double t_s);
+
+// Throws std::invalid_argument: "--faults: 'key=value': <problem>; expected <form>".
+FaultSpec parse_fault_spec(std::string_view spec);
+
+}  // namespace vio::tools
