@@ -1,1 +1,73 @@
 # Tests of firmware/.
+vio_add_test(config_reader_test LABELS unit
+  SOURCES config_reader_test.cpp
+  LIBS vio::firmware_config vio::core_camera)
+target_compile_definitions(config_reader_test PRIVATE
+  VIO_SHARED_DATA_DIR="${PROJECT_SOURCE_DIR}/../shared/data"
+  VIO_CONFIG_FIXTURE_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data"
+  VIO_FUZZ_CORPUS_DIR="${PROJECT_SOURCE_DIR}/tests/fuzz/corpus")
+
+vio_add_test(sensor_pipeline_test LABELS unit SOURCES sensor_pipeline_test.cpp
+  LIBS vio::firmware_pipeline vio::drivers_fake vio::rt_alloc_guard TIMEOUT 120)
+vio_add_test(cli_options_test LABELS unit SOURCES cli_options_test.cpp LIBS vio::firmware_app)
+
+# CAN pose protocol (firmware/can): DBC <-> codec agreement, encoder/log/bus, the C99 codec test,
+# and the consumers (vio-can-monitor, decode_candump, log2asc) reading logs written by the firmware.
+vio_add_test(can_dbc_test LABELS unit SOURCES can_dbc_test.cpp LIBS vio::firmware_can)
+target_compile_definitions(can_dbc_test PRIVATE VIO_CAN_DBC_PATH="${PROJECT_SOURCE_DIR}/firmware/can/vio.dbc")
+vio_add_test(can_encoder_test LABELS unit SOURCES can_encoder_test.cpp LIBS vio::firmware_can vio::rt_alloc_guard)
+
+add_executable(can_codec_c_test can_codec_c_test.c)
+target_link_libraries(can_codec_c_test PRIVATE vio::can_c)
+vio_c99_defaults(can_codec_c_test)
+add_test(NAME can_codec_c_test COMMAND can_codec_c_test)
+set_tests_properties(can_codec_c_test PROPERTIES LABELS unit TIMEOUT 60)
+
+add_executable(can_log_fixture can_log_fixture.cpp)
+target_link_libraries(can_log_fixture PRIVATE vio::firmware_can)
+vio_target_defaults(can_log_fixture)
+set(_can_fixture_dir ${CMAKE_CURRENT_BINARY_DIR}/can_fixture)
+add_test(NAME can_log_fixture COMMAND can_log_fixture ${_can_fixture_dir})
+set_tests_properties(can_log_fixture PROPERTIES LABELS unit TIMEOUT 60 FIXTURES_SETUP can_logs)
+
+# The python3 that has python-can (a pyenv or venv python3 first on PATH may not).
+function(_vio_can_python_has_can result candidate)
+  execute_process(COMMAND ${candidate} -c "import can" RESULT_VARIABLE _rc OUTPUT_QUIET ERROR_QUIET)
+  if(NOT _rc EQUAL 0)
+    set(${result} FALSE PARENT_SCOPE)
+  endif()
+endfunction()
+find_program(VIO_CAN_PYTHON3 NAMES python3 VALIDATOR _vio_can_python_has_can
+  DOC "python3 with python-can, for the vio-can-monitor test")
+if(NOT VIO_CAN_PYTHON3)
+  find_program(VIO_CAN_PYTHON3 NAMES python3)  # runs the test, which then reports SKIP
+endif()
+if(VIO_CAN_PYTHON3)
+  add_test(NAME can_monitor_decodes_firmware_log
+    COMMAND ${VIO_CAN_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/can_monitor_test.py
+      ${PROJECT_SOURCE_DIR}/tools/vio-can-monitor ${_can_fixture_dir} ${CMAKE_CURRENT_BINARY_DIR}/can_monitor)
+  set_tests_properties(can_monitor_decodes_firmware_log PROPERTIES LABELS unit TIMEOUT 120
+    FIXTURES_REQUIRED can_logs SKIP_RETURN_CODE 77)
+endif()
+
+# The C example consumer decodes the same logs: every epoch, no gap, no bad line.
+add_test(NAME can_decode_candump_example
+  COMMAND sh -c "'$<TARGET_FILE:vio-can-decode-candump>' < '${_can_fixture_dir}/can_fixture.log' | tail -n 1")
+set_tests_properties(can_decode_candump_example PROPERTIES LABELS unit TIMEOUT 60 FIXTURES_REQUIRED can_logs
+  PASS_REGULAR_EXPRESSION "summary: lines=11000 vio_frames=11000 other_frames=0 bad_lines=0 epochs=2000 seq_gaps=0")
+add_test(NAME can_decode_candump_example_fd
+  COMMAND sh -c "'$<TARGET_FILE:vio-can-decode-candump>' < '${_can_fixture_dir}/can_fixture_fd.log' | tail -n 1")
+set_tests_properties(can_decode_candump_example_fd PROPERTIES LABELS unit TIMEOUT 60 FIXTURES_REQUIRED can_logs
+  PASS_REGULAR_EXPRESSION "summary: lines=2000 vio_frames=2000 other_frames=0 bad_lines=0 epochs=2000 seq_gaps=0")
+
+# can-utils accept the logs: log2asc converts them (one ASC line per frame). Skipped without can-utils.
+find_program(VIO_LOG2ASC log2asc)
+add_test(NAME can_log2asc_accepts_log
+  COMMAND sh -c "if [ -z '${VIO_LOG2ASC}' ] || [ ! -x '${VIO_LOG2ASC}' ]; then echo 'SKIP: log2asc (can-utils) not installed'; exit 77; fi; \
+    for f in can_fixture can_fixture_fd; do \
+      '${VIO_LOG2ASC}' -I '${_can_fixture_dir}/'$f.log -O '${_can_fixture_dir}/'$f.asc vcan0 || exit 1; \
+      n=$(grep -c -E '^ *[0-9]+\\.[0-9]+ +(CANFD +)?[0-9]+ ' '${_can_fixture_dir}/'$f.asc); \
+      m=$(wc -l < '${_can_fixture_dir}/'$f.log); echo \"$f: $m frames, $n ASC frame lines\"; \
+      [ \"$n\" -eq \"$m\" ] || exit 1; done")
+set_tests_properties(can_log2asc_accepts_log PROPERTIES LABELS unit TIMEOUT 60 FIXTURES_REQUIRED can_logs
+  SKIP_RETURN_CODE 77)
