@@ -1,5 +1,6 @@
 cmake_minimum_required(VERSION 3.25)
-project(vio_firmware VERSION 0.1.0 LANGUAGES CXX)
+project(vio_firmware VERSION 0.1.0 LANGUAGES C CXX)
+# C only for the dependency-free C99 CAN codec (firmware/can/include/vio_can.h) and its tests.
 
 # Options. Compile flags are attached to targets (cmake/VioTarget.cmake), never set globally.
 option(VIO_WERROR "Treat warnings as errors (on in every preset)" OFF)

@@ -2,6 +2,15 @@ option(VIO_FUZZ "Build libFuzzer targets (needs clang)" OFF)
 set(VIO_FUZZ_SECONDS 60 CACHE STRING "Length of the CI fuzz run per target (label fuzz)")
 set(VIO_FUZZ_LONG_S 900 CACHE STRING "Length of the long fuzz run per target (label fuzz-long)")
 
+# vio_target_sanitizers(<target>): the VIO_SANITIZE sanitizers, for C and C++ targets alike.
+function(vio_target_sanitizers target)
+  if(VIO_SANITIZE)
+    list(JOIN VIO_SANITIZE "," _san)
+    target_compile_options(${target} PRIVATE -fsanitize=${_san} -fno-omit-frame-pointer -fno-sanitize-recover=all)
+    target_link_options(${target} PUBLIC -fsanitize=${_san})
+  endif()
+endfunction()
+
 # vio_target_defaults(<target>): the project's warnings, sanitizers and tuning, attached to one target.
 # Third-party headers come in as SYSTEM includes (imported targets), so -Werror judges our code only.
 function(vio_target_defaults target)
@@ -26,11 +35,19 @@ function(vio_target_defaults target)
     # links, not only its own entry point; the fuzzer executables add -fsanitize=fuzzer at link.
     target_compile_options(${target} PRIVATE -fsanitize=fuzzer-no-link)
   endif()
-  if(VIO_SANITIZE)
-    list(JOIN VIO_SANITIZE "," _san)
-    target_compile_options(${target} PRIVATE -fsanitize=${_san} -fno-omit-frame-pointer -fno-sanitize-recover=all)
-    target_link_options(${target} PUBLIC -fsanitize=${_san})
+  vio_target_sanitizers(${target})
+endfunction()
+
+# vio_c99_defaults(<target>): plain C99 targets (the CAN codec for MCU consumers): no extensions, the
+# warnings MCU compilers are run with.
+function(vio_c99_defaults target)
+  set_target_properties(${target} PROPERTIES C_STANDARD 99 C_STANDARD_REQUIRED ON C_EXTENSIONS OFF)
+  target_compile_options(${target} PRIVATE -Wall -Wextra -Wpedantic -Wconversion -Wshadow -Wdouble-promotion)
+  if(VIO_WERROR)
+    target_compile_options(${target} PRIVATE -Werror)
   endif()
+  vio_target_sanitizers(${target})
+  target_link_libraries(${target} PRIVATE m)
 endfunction()
 
 # vio_add_test(<name> LABELS <l...> SOURCES <src...> LIBS <lib...> [TIMEOUT s])

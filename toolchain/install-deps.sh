@@ -12,11 +12,12 @@ set -euo pipefail
 BUILD=(cmake ninja-build g++ make pkg-config libeigen3-dev
        libopencv-core-dev libopencv-imgproc-dev libopencv-video-dev libopencv-features2d-dev
        libopencv-calib3d-dev libopencv-imgcodecs-dev
-       libgpiod-dev libhidapi-dev libyaml-cpp-dev libgtest-dev libgmock-dev libbenchmark-dev)
+       libgpiod-dev libhidapi-dev libyaml-cpp-dev libgtest-dev libgmock-dev libbenchmark-dev
+       python3-can can-utils)  # the CAN consumer tests: vio-can-monitor (python-can) and log2asc
 CROSS=(g++-aarch64-linux-gnu qemu-user-static mmdebstrap)
 SANITIZE=(clang libclang-rt-14-dev)
 HIL=(qemu-system-x86 linux-image-amd64 linux-headers-amd64 busybox-static can-utils v4l-utils gpiod
-     iproute2 cpio kmod python3-can)
+     iproute2 cpio kmod)
 
 want=("${BUILD[@]}")
 for arg in "$@"; do
