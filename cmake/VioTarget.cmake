@@ -60,6 +60,9 @@ function(vio_add_test name)
   if(NOT A_TIMEOUT)
     set(A_TIMEOUT 120)
   endif()
+  if(CMAKE_CROSSCOMPILING_EMULATOR)
+    math(EXPR A_TIMEOUT "${A_TIMEOUT} * 4")  # user-mode qemu runs the cross build's tests 3-5x slower
+  endif()
   include(GoogleTest)
   gtest_discover_tests(${name}
     DISCOVERY_MODE PRE_TEST

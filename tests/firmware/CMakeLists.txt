@@ -50,13 +50,15 @@ if(VIO_CAN_PYTHON3)
     FIXTURES_REQUIRED can_logs SKIP_RETURN_CODE 77)
 endif()
 
-# The C example consumer decodes the same logs: every epoch, no gap, no bad line.
+# The C example consumer decodes the same logs: every epoch, no gap, no bad line. The emulator (qemu
+# in the aarch64 preset) is spelled out because CMake adds it only to commands that name a target.
+list(JOIN CMAKE_CROSSCOMPILING_EMULATOR " " _vio_emulator)
 add_test(NAME can_decode_candump_example
-  COMMAND sh -c "'$<TARGET_FILE:vio-can-decode-candump>' < '${_can_fixture_dir}/can_fixture.log' | tail -n 1")
+  COMMAND sh -c "${_vio_emulator} '$<TARGET_FILE:vio-can-decode-candump>' < '${_can_fixture_dir}/can_fixture.log' | tail -n 1")
 set_tests_properties(can_decode_candump_example PROPERTIES LABELS unit TIMEOUT 60 FIXTURES_REQUIRED can_logs
   PASS_REGULAR_EXPRESSION "summary: lines=11000 vio_frames=11000 other_frames=0 bad_lines=0 epochs=2000 seq_gaps=0")
 add_test(NAME can_decode_candump_example_fd
-  COMMAND sh -c "'$<TARGET_FILE:vio-can-decode-candump>' < '${_can_fixture_dir}/can_fixture_fd.log' | tail -n 1")
+  COMMAND sh -c "${_vio_emulator} '$<TARGET_FILE:vio-can-decode-candump>' < '${_can_fixture_dir}/can_fixture_fd.log' | tail -n 1")
 set_tests_properties(can_decode_candump_example_fd PROPERTIES LABELS unit TIMEOUT 60 FIXTURES_REQUIRED can_logs
   PASS_REGULAR_EXPRESSION "summary: lines=2000 vio_frames=2000 other_frames=0 bad_lines=0 epochs=2000 seq_gaps=0")
 

@@ -35,6 +35,10 @@ double rotation_difference(const Eigen::Quaterniond& a, const Eigen::Quaterniond
   return (a.toRotationMatrix() - b.toRotationMatrix()).cwiseAbs().maxCoeff();
 }
 
+// Round trips print 17 significant digits, so values come back bit-exact; the quaternion-to-matrix
+// products in the comparison differ by a few ulp where the compiler fuses multiply-adds (aarch64).
+constexpr double kFewUlp = 4e-15;
+
 void expect_same(const Trajectory& a, const Trajectory& b, double tol, bool compare_stamps = true) {
   ASSERT_EQ(a.size(), b.size());
   for (std::size_t k = 0; k < a.size(); ++k) {
@@ -57,7 +61,7 @@ TEST(TrajectoryIo, TumRoundTripKeepsNanosecondsAndFullPrecision) {
   const Trajectory t = random_trajectory(50, true, 1);
   const Trajectory r = round_trip(t, TrajectoryFormat::kTum, "est.txt");
   EXPECT_TRUE(r.has_timestamps);
-  expect_same(t, r, 1e-15);
+  expect_same(t, r, kFewUlp);
 }
 
 TEST(TrajectoryIo, EurocRoundTripWritesWFirst) {
@@ -73,7 +77,7 @@ TEST(TrajectoryIo, EurocRoundTripWritesWFirst) {
   char buf[64];
   std::snprintf(buf, sizeof buf, ",%.17g,", t.poses[0].orientation.w());
   EXPECT_NE(first.find(buf), std::string::npos) << first;
-  expect_same(t, round_trip(t, TrajectoryFormat::kEuroc, "data.csv"), 1e-15);
+  expect_same(t, round_trip(t, TrajectoryFormat::kEuroc, "data.csv"), kFewUlp);
 }
 
 TEST(TrajectoryIo, KittiRoundTripUsesIndexAsStamp) {
@@ -221,7 +225,7 @@ TEST(TrajectoryIo, ReadAndWriteFiles) {
   TrajectoryFormat used = TrajectoryFormat::kTum;
   const Trajectory r = read_trajectory(p, std::nullopt, &used);
   EXPECT_EQ(used, TrajectoryFormat::kEuroc);
-  expect_same(t, r, 1e-15);
+  expect_same(t, r, kFewUlp);
   std::filesystem::remove(p);
 }
 
