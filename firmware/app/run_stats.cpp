@@ -14,11 +14,12 @@ std::string num(double v) {
   return buf;
 }
 
-std::string percentiles_ms(const rt::LatencyHistogram::Summary& s) {
+// {p50, p99, p999, max} of a histogram of nanoseconds, in units of `unit_ns`.
+std::string percentiles(const rt::LatencyHistogram::Summary& s, double unit_ns) {
   if (s.count == 0) return "null";
-  auto ms = [](std::int64_t ns) { return num(static_cast<double>(ns) * 1e-6); };
-  return "{\"p50\": " + ms(s.p50) + ", \"p99\": " + ms(s.p99) + ", \"p999\": " + ms(s.p999) +
-         ", \"max\": " + ms(s.max) + "}";
+  auto u = [&](std::int64_t ns) { return num(static_cast<double>(ns) / unit_ns); };
+  return "{\"p50\": " + u(s.p50) + ", \"p99\": " + u(s.p99) + ", \"p999\": " + u(s.p999) +
+         ", \"max\": " + u(s.max) + "}";
 }
 
 std::string escape(const std::string& in) {
@@ -59,19 +60,32 @@ std::string to_json(const RunStats& s) {
   o << "  \"imu_in\": " << p.imu_in << ",\n";
   o << "  \"imu_dropped\": " << p.imu_dropped << ",\n";
   o << "  \"out_of_order\": " << p.out_of_order << ",\n";
-  o << "  \"poses_out\": " << s.poses_out << ",\n";
-  o << "  \"pose_rate_hz\": " << (s.wall_s > 0 ? num(static_cast<double>(s.poses_out) / s.wall_s) : "null") << ",\n";
-  // Not produced until the estimator and the CAN publisher exist: null, not a made-up zero.
-  o << "  \"can_frames_out\": null,\n  \"can_frames_failed\": null,\n  \"latency_imu_to_can_us\": null,\n";
-  o << "  \"frame_processing_ms\": " << percentiles_ms(s.frame_processing_ns) << ",\n";
-  o << "  \"frame_handoff_ms\": " << percentiles_ms(s.frame_handoff_ns) << ",\n";
+  const auto& pub = s.publisher;
+  o << "  \"poses_out\": " << pub.poses << ",\n";
+  o << "  \"epochs_out\": " << pub.epochs << ",\n";
+  // Poses per second of sensor time (at --speed max the wall-clock rate says nothing about the board).
+  o << "  \"pose_rate_hz\": " << (s.data_span_s > 0 ? num(static_cast<double>(pub.poses) / s.data_span_s) : "null") << ",\n";
+  o << "  \"can_frames_out\": " << pub.can_frames_out << ",\n";
+  o << "  \"can_frames_failed\": " << pub.can_frames_failed << ",\n";
+  o << "  \"poses_not_written\": " << pub.poses_not_queued << ",\n";
+  o << "  \"latency_imu_to_can_us\": " << percentiles(s.imu_to_can_ns, 1e3) << ",\n";
+  o << "  \"frame_processing_ms\": " << percentiles(s.frame_processing_ns, 1e6) << ",\n";
+  o << "  \"frame_handoff_ms\": " << percentiles(s.frame_handoff_ns, 1e6) << ",\n";
   o << "  \"cpu_s\": {\"total\": " << num(s.cpu_total_s);
   for (const auto& t : p.thread_cpu) o << ", \"" << escape(t.name) << "\": " << num(t.cpu_s);
   o << "},\n";
   o << "  \"wall_s\": " << num(s.wall_s) << ",\n";
   o << "  \"data_span_s\": " << num(s.data_span_s) << ",\n";
   o << "  \"peak_rss_mb\": " << num(s.peak_rss_mb) << ",\n";
-  o << "  \"init_time_s\": null,\n  \"reset_count\": 0,\n  \"status_share\": {},\n";
+  o << "  \"init_time_s\": " << (s.init_time_s >= 0 ? num(s.init_time_s) : "null") << ",\n";
+  o << "  \"reset_count\": " << pub.state_resets << ",\n";
+  const char* status_names[4] = {"initialising", "tracking", "inertial_only", "lost"};
+  o << "  \"status_share\": {";
+  for (std::size_t k = 0; k < 4; ++k) {
+    const double share = pub.epochs > 0 ? static_cast<double>(pub.epochs_by_status[k]) / static_cast<double>(pub.epochs) : 0.0;
+    o << (k ? ", " : "") << '"' << status_names[k] << "\": " << num(share);
+  }
+  o << "},\n";
   o << "  \"threads\": [";
   for (std::size_t k = 0; k < p.thread_reports.size(); ++k) {
     o << (k ? ", " : "") << '"' << escape(p.thread_reports[k]) << '"';
@@ -94,6 +108,17 @@ std::string to_summary(const RunStats& s) {
       << " us, p99 " << num(static_cast<double>(s.frame_handoff_ns.p99) * 1e-3) << " us, max "
       << num(static_cast<double>(s.frame_handoff_ns.max) * 1e-3) << " us\n";
   }
+  const auto& pub = s.publisher;
+  o << "poses:  " << pub.poses << " of " << pub.epochs << " epochs (one per IMU sample) carried a pose; "
+    << (s.data_span_s > 0 ? num(static_cast<double>(pub.poses) / s.data_span_s) : "-") << " Hz of sensor time; "
+    << pub.can_frames_out << " CAN frames out, " << pub.can_frames_failed << " failed\n";
+  if (s.imu_to_can_ns.count > 0) {
+    o << "latency IMU sample -> CAN send: p50 " << num(static_cast<double>(s.imu_to_can_ns.p50) * 1e-3) << " us, p99 "
+      << num(static_cast<double>(s.imu_to_can_ns.p99) * 1e-3) << " us, p99.9 "
+      << num(static_cast<double>(s.imu_to_can_ns.p999) * 1e-3) << " us, max "
+      << num(static_cast<double>(s.imu_to_can_ns.max) * 1e-3) << " us\n";
+  }
+  o << "init:   " << (s.init_time_s >= 0 ? num(s.init_time_s) + " s after the first IMU sample (static)" : "never") << "\n";
   o << "cpu:    " << num(s.cpu_total_s) << " s total;";
   for (const auto& t : p.thread_cpu) o << ' ' << t.name << ' ' << num(t.cpu_s) << " s;";
   o << "\npeak RSS " << num(s.peak_rss_mb) << " MB\n";

@@ -4,6 +4,7 @@
 #include <cstdint>
 #include <string>
 
+#include "vio/firmware/pose_publisher.hpp"
 #include "vio/firmware/sensor_pipeline.hpp"
 #include "vio/rt/latency_histogram.hpp"
 
@@ -13,11 +14,13 @@ struct RunStats {
   SensorPipelineStats pipeline;
   rt::LatencyHistogram::Summary frame_processing_ns;
   rt::LatencyHistogram::Summary frame_handoff_ns;
+  rt::LatencyHistogram::Summary imu_to_can_ns;
+  PosePublisherStats publisher;
+  double init_time_s = -1.0;  // < 0: never initialised
   double wall_s = 0.0;
   double cpu_total_s = 0.0;
   double peak_rss_mb = 0.0;
   double data_span_s = 0.0;  // dataset time covered by the IMU samples handed on
-  std::uint64_t poses_out = 0;
 };
 
 // Fills wall-independent process figures (CPU, peak RSS) from getrusage.

@@ -73,3 +73,6 @@ add_test(NAME can_log2asc_accepts_log
       [ \"$n\" -eq \"$m\" ] || exit 1; done")
 set_tests_properties(can_log2asc_accepts_log PROPERTIES LABELS unit TIMEOUT 60 FIXTURES_REQUIRED can_logs
   SKIP_RETURN_CODE 77)
+
+vio_add_test(pose_publisher_test LABELS unit SOURCES pose_publisher_test.cpp
+  LIBS vio::firmware_publisher vio::drivers_fake vio::rt_alloc_guard)

@@ -51,6 +51,21 @@ class LoggingSink final : public vio::firmware::SampleSink {
   std::size_t n_ = 0;
 };
 
+// The publisher's feed: counts samples and checks their order (allocation-free).
+class OrderCheckingObserver final : public vio::firmware::ImuObserver {
+ public:
+  void on_imu(const vio::hal::ImuSample& s, std::int64_t read_mono_ns) noexcept override {
+    if (s.t_ns <= last_t_ns_ || read_mono_ns <= 0) ++bad_;
+    last_t_ns_ = s.t_ns;
+    ++count_;
+  }
+  std::uint64_t count_ = 0;
+  std::uint64_t bad_ = 0;
+
+ private:
+  std::int64_t last_t_ns_ = INT64_MIN;
+};
+
 void run_until_finished(SensorPipeline& p, std::int64_t budget_ns) {
   const std::int64_t deadline = vio::rt::monotonic_now_ns() + budget_ns;
   while (!p.finished() && vio::rt::monotonic_now_ns() < deadline) vio::rt::sleep_for_ns(5'000'000);
@@ -75,7 +90,8 @@ TEST(SensorPipeline, MergesByTimeAndAccountsForEverything) {
   SensorPipelineConfig config;
   config.steady_state_hook = &mark_rt_section;
   vio::rt::alloc_guard::reset_rt_section_counters();
-  SensorPipeline pipeline(imu, camera, sink, config);
+  OrderCheckingObserver observer;
+  SensorPipeline pipeline(imu, camera, sink, config, &observer);
   ASSERT_EQ(pipeline.start(), "");
   run_until_finished(pipeline, 30'000'000'000);
   ASSERT_TRUE(pipeline.finished());
@@ -85,6 +101,9 @@ TEST(SensorPipeline, MergesByTimeAndAccountsForEverything) {
   EXPECT_EQ(st.imu_in, 200U);
   EXPECT_EQ(st.imu_processed, 200U);
   EXPECT_EQ(st.imu_dropped, 0U);
+  EXPECT_EQ(st.imu_published, 200U);
+  EXPECT_EQ(observer.count_, 200U);
+  EXPECT_EQ(observer.bad_, 0U) << "publisher feed out of order or without a read time";
   // Every scheduled frame is either handed on or counted as dropped; none vanishes.
   EXPECT_EQ(st.frames_processed + st.frames_dropped, 20U);
   EXPECT_EQ(st.frames_in, st.frames_processed);

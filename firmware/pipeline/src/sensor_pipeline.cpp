@@ -17,10 +17,16 @@ constexpr std::size_t kFrameRingSize = 32;
 constexpr std::int64_t kReadTimeoutNs = 20 * rt::kNsPerMs;
 constexpr std::int64_t kFullRingBackoffNs = 50 * rt::kNsPerUs;
 constexpr std::int64_t kIdleBackoffNs = 200 * rt::kNsPerUs;
+constexpr std::int64_t kPublisherIdleNs = 50 * rt::kNsPerUs;
 
 struct QueuedFrame {
   hal::Frame frame;
   std::int64_t acquired_mono_ns = 0;
+};
+
+struct QueuedImu {
+  hal::ImuSample sample;
+  std::int64_t read_mono_ns = 0;
 };
 
 }  // namespace
@@ -28,10 +34,17 @@ struct QueuedFrame {
 struct SensorPipeline::Rings {
   rt::SpscRing<hal::ImuSample, kImuRingSize> imu;
   rt::SpscRing<QueuedFrame, kFrameRingSize> frames;
+  rt::SpscRing<QueuedImu, kImuRingSize> publish;
 };
 
-SensorPipeline::SensorPipeline(hal::Imu& imu, hal::Camera& camera, SampleSink& sink, SensorPipelineConfig config)
-    : imu_(imu), camera_(camera), sink_(sink), config_(std::move(config)), rings_(std::make_unique<Rings>()) {}
+SensorPipeline::SensorPipeline(hal::Imu& imu, hal::Camera& camera, SampleSink& sink, SensorPipelineConfig config,
+                               ImuObserver* publisher)
+    : imu_(imu),
+      camera_(camera),
+      sink_(sink),
+      publisher_(publisher),
+      config_(std::move(config)),
+      rings_(std::make_unique<Rings>()) {}
 
 SensorPipeline::~SensorPipeline() { stop(); }
 
@@ -44,9 +57,14 @@ std::string SensorPipeline::start() {
     imu_.stop();
     return std::string("camera did not start: ") + hal::to_string(s);
   }
-  threads_.reserve(3);
-  // The consumer first, so the readers never fill a ring before anyone drains it.
+  threads_.reserve(4);
+  // The consumers first, so the readers never fill a ring before anyone drains it.
   threads_.emplace_back(config_.estimator_thread, [this](rt::StopToken t) { estimator_main(t); });
+  if (publisher_ != nullptr) {
+    threads_.emplace_back(config_.publisher_thread, [this](rt::StopToken t) { publisher_main(t); });
+  } else {
+    publisher_done_.store(true, std::memory_order_release);
+  }
   threads_.emplace_back(config_.imu_thread, [this](rt::StopToken t) { imu_main(t); });
   threads_.emplace_back(config_.camera_thread, [this](rt::StopToken t) { camera_main(t); });
   return {};
@@ -80,6 +98,37 @@ struct SteadyStateScope {
 };
 }  // namespace
 
+// Pushes v; a full ring makes a lossless pipeline wait and a live one drop (counted).
+template <class Ring, class T>
+void SensorPipeline::push_or_count(Ring& ring, const T& v, std::atomic<std::uint64_t>& dropped, rt::StopToken stop) {
+  while (!ring.try_push(v)) {
+    if (!config_.lossless || stop.stop_requested()) {
+      dropped.fetch_add(1, std::memory_order_relaxed);
+      return;
+    }
+    rt::sleep_for_ns(kFullRingBackoffNs);
+  }
+}
+
+void SensorPipeline::publisher_main(rt::StopToken stop) {
+  const SteadyStateScope steady(config_.steady_state_hook);
+  while (!stop.stop_requested()) {
+    const bool imu_done = imu_done_.load(std::memory_order_acquire);
+    QueuedImu* q = rings_->publish.front();
+    if (q == nullptr) {
+      if (imu_done) break;
+      // Short idle wait: the IMU-to-CAN latency of the next sample includes it.
+      rt::sleep_for_ns(kPublisherIdleNs);
+      continue;
+    }
+    publisher_->on_imu(q->sample, q->read_mono_ns);
+    imu_published_.fetch_add(1, std::memory_order_relaxed);
+    rings_->publish.pop();
+  }
+  publisher_done_.store(true, std::memory_order_release);
+  cpu_ns_[3].store(rt::thread_cpu_time_ns(), std::memory_order_relaxed);
+}
+
 void SensorPipeline::imu_main(rt::StopToken stop) {
   std::array<hal::ImuSample, 64> batch{};
   const SteadyStateScope steady(config_.steady_state_hook);
@@ -88,15 +137,12 @@ void SensorPipeline::imu_main(rt::StopToken stop) {
     const hal::IoStatus s = imu_.read(std::span<hal::ImuSample>(batch), n, kReadTimeoutNs);
     if (s == hal::IoStatus::end_of_stream) break;
     if (s != hal::IoStatus::ok) continue;  // timeout, or an error the driver counts and recovers
+    const std::int64_t read_mono_ns = rt::monotonic_now_ns();
     imu_in_.fetch_add(n, std::memory_order_relaxed);
     for (std::size_t k = 0; k < n; ++k) {
-      while (!rings_->imu.try_push(batch[k])) {
-        if (!config_.lossless || stop.stop_requested()) {
-          imu_ring_dropped_.fetch_add(1, std::memory_order_relaxed);
-          break;
-        }
-        rt::sleep_for_ns(kFullRingBackoffNs);
-      }
+      // The publisher first: it is the latency-critical consumer.
+      if (publisher_ != nullptr) push_or_count(rings_->publish, QueuedImu{batch[k], read_mono_ns}, imu_publish_dropped_, stop);
+      push_or_count(rings_->imu, batch[k], imu_ring_dropped_, stop);
     }
   }
   imu_done_.store(true, std::memory_order_release);
@@ -169,7 +215,8 @@ void SensorPipeline::estimator_main(rt::StopToken stop) {
       progressed = true;
     }
     if (!progressed) {
-      if (imu_done && camera_done && rings_->imu.empty() && rings_->frames.empty()) {
+      if (imu_done && camera_done && rings_->imu.empty() && rings_->frames.empty() &&
+          publisher_done_.load(std::memory_order_acquire)) {
         finished_.store(true, std::memory_order_release);
         break;
       }
@@ -190,9 +237,12 @@ SensorPipelineStats SensorPipeline::stats() const {
   s.frames_processed = frames_processed_.load(std::memory_order_relaxed);
   s.imu_processed = imu_processed_.load(std::memory_order_relaxed);
   s.out_of_order = out_of_order_.load(std::memory_order_relaxed);
-  const char* names[3] = {config_.estimator_thread.name.c_str(), config_.imu_thread.name.c_str(),
-                          config_.camera_thread.name.c_str()};
-  for (int k = 0; k < 3; ++k) {
+  s.imu_published = imu_published_.load(std::memory_order_relaxed);
+  s.imu_publish_dropped = imu_publish_dropped_.load(std::memory_order_relaxed);
+  s.imu_dropped += s.imu_publish_dropped;
+  const char* names[4] = {config_.estimator_thread.name.c_str(), config_.imu_thread.name.c_str(),
+                          config_.camera_thread.name.c_str(), config_.publisher_thread.name.c_str()};
+  for (int k = 0; k < (publisher_ != nullptr ? 4 : 3); ++k) {
     s.thread_cpu.push_back({names[k], static_cast<double>(cpu_ns_[k].load(std::memory_order_relaxed)) * 1e-9});
   }
   for (const auto& t : threads_) s.thread_reports.push_back(t.report().to_string());

@@ -3,6 +3,7 @@
 //
 //   [imu thread]    hal::Imu::read    --SpscRing<ImuSample>-->  [estimator thread] -> SampleSink
 //   [camera thread] hal::Camera::acquire --SpscRing<QueuedFrame>-->  (merged: a frame after the IMU covering it)
+//   [imu thread]    (the same samples) --SpscRing<QueuedImu>-->  [publisher thread] -> ImuObserver
 //
 // Hand-offs go only through the lock-free rings; nothing on these threads allocates, locks or does
 // I/O after start (the readers block only inside their driver's read/acquire, with a timeout).
@@ -14,6 +15,7 @@
 #include <string>
 #include <vector>
 
+#include "vio/firmware/imu_observer.hpp"
 #include "vio/firmware/sample_sink.hpp"
 #include "vio/hal/camera.hpp"
 #include "vio/hal/imu.hpp"
@@ -26,6 +28,7 @@ struct SensorPipelineConfig {
   rt::RtThreadConfig imu_thread{"vio-imu", 0, -1, 64};
   rt::RtThreadConfig camera_thread{"vio-camera", 0, -1, 64};
   rt::RtThreadConfig estimator_thread{"vio-estimator", 0, -1, 256};
+  rt::RtThreadConfig publisher_thread{"vio-publisher", 0, -1, 64};
   bool lossless = false;  // wait for ring space instead of dropping (replay at max speed)
   // Test instrumentation: called on each pipeline thread with true when it enters its steady-state
   // loop and false when it leaves it (the allocation-guard tests mark real-time sections with it).
@@ -44,6 +47,8 @@ struct SensorPipelineStats {
   std::uint64_t frames_dropped = 0;    // lost in the driver or at a full ring
   std::uint64_t frames_processed = 0;  // frames handed to the sink
   std::uint64_t imu_processed = 0;     // samples handed to the sink
+  std::uint64_t imu_published = 0;     // samples handed to the publisher (ImuObserver)
+  std::uint64_t imu_publish_dropped = 0;  // lost at the publisher's full ring
   std::uint64_t out_of_order = 0;      // items older than what the sink already had, discarded
   std::vector<ThreadCpu> thread_cpu;   // filled once the threads have ended
   std::vector<std::string> thread_reports;
@@ -51,14 +56,17 @@ struct SensorPipelineStats {
 
 class SensorPipeline {
  public:
-  SensorPipeline(hal::Imu& imu, hal::Camera& camera, SampleSink& sink, SensorPipelineConfig config);
+  // publisher may be null: then no publisher thread runs.
+  SensorPipeline(hal::Imu& imu, hal::Camera& camera, SampleSink& sink, SensorPipelineConfig config,
+                 ImuObserver* publisher = nullptr);
   ~SensorPipeline();
   SensorPipeline(const SensorPipeline&) = delete;
   SensorPipeline& operator=(const SensorPipeline&) = delete;
 
   // Starts the drivers and the threads. Returns an empty string, or why it could not start.
   std::string start();
-  // True once both sources reported end_of_stream and everything was handed to the sink.
+  // True once both sources reported end_of_stream and everything was handed to the sink (and to
+  // the publisher, when there is one).
   bool finished() const noexcept { return finished_.load(std::memory_order_acquire); }
   // Stops the threads and the drivers and joins. Idempotent.
   void stop();
@@ -74,20 +82,26 @@ class SensorPipeline {
   void imu_main(rt::StopToken stop);
   void camera_main(rt::StopToken stop);
   void estimator_main(rt::StopToken stop);
+  void publisher_main(rt::StopToken stop);
+  template <class Ring, class T>
+  void push_or_count(Ring& ring, const T& v, std::atomic<std::uint64_t>& dropped, rt::StopToken stop);
 
   hal::Imu& imu_;
   hal::Camera& camera_;
   SampleSink& sink_;
+  ImuObserver* publisher_;
   SensorPipelineConfig config_;
   std::unique_ptr<Rings> rings_;
   std::vector<rt::RtThread> threads_;
 
   std::atomic<bool> imu_done_{false};
   std::atomic<bool> camera_done_{false};
+  std::atomic<bool> publisher_done_{false};
   std::atomic<bool> finished_{false};
   std::atomic<std::uint64_t> imu_in_{0}, imu_ring_dropped_{0}, frames_in_{0}, frames_ring_dropped_{0};
   std::atomic<std::uint64_t> frames_processed_{0}, imu_processed_{0}, out_of_order_{0};
-  std::atomic<std::int64_t> cpu_ns_[3]{};
+  std::atomic<std::uint64_t> imu_published_{0}, imu_publish_dropped_{0};
+  std::atomic<std::int64_t> cpu_ns_[4]{};
   rt::LatencyHistogram frame_handoff_ns_;
   rt::LatencyHistogram frame_processing_ns_;
 };

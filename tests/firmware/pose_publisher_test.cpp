@@ -1,0 +1,106 @@
+// PosePublisher: one CAN epoch per IMU sample, invalid pose until the estimator has a state, then
+// the propagated state (a level device at rest stays put), a new state taken over from the channel,
+// failed sends counted (a full bus never blocks), and on_imu allocates nothing.
+#include "vio/firmware/pose_publisher.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "vio/drivers/fake_can_bus.hpp"
+#include "vio/drivers/fake_clock.hpp"
+#include "vio/rt/alloc_guard.hpp"
+
+namespace vio::firmware {
+namespace {
+
+hal::ImuSample at_rest(std::int64_t t_ns, std::uint64_t seq) {
+  hal::ImuSample s;
+  s.t_ns = t_ns;
+  s.seq = seq;
+  s.accel_mps2 = {0.0, 0.0, 9.81};  // level, at rest: specific force +g along +z
+  return s;
+}
+
+core::ImuNoise euroc_noise() {
+  core::ImuNoise n;
+  n.gyro_noise_density = 1.6968e-4;
+  n.gyro_random_walk = 1.9393e-5;
+  n.accel_noise_density = 2.0e-3;
+  n.accel_random_walk = 3.0e-3;
+  n.rate_hz = 200.0;
+  return n;
+}
+
+StateSnapshot level_state(std::int64_t t_ns, std::array<double, 3> p, std::uint8_t reset_counter) {
+  StateSnapshot s;
+  s.t_ns = t_ns;
+  s.p_w_m = p;
+  s.status = EstimatorStatus::inertial_only;
+  s.reset_counter = reset_counter;
+  for (std::size_t k = 0; k < 15; ++k) s.covariance[k * 15 + k] = 1e-4;
+  return s;
+}
+
+constexpr std::int64_t kDt = 5'000'000;  // 200 Hz
+
+TEST(PosePublisher, EpochPerSampleAndStateTakeOver) {
+  ASSERT_TRUE(rt::alloc_guard::replacement_active());
+  drivers::FakeClock clock;
+  drivers::FakeCanBus bus(clock, 4096);
+  rt::LatestValue<StateSnapshot> channel;
+  PosePublisher pub(channel, euroc_noise(), &bus, PoseCanConfig{});
+
+  for (std::uint64_t k = 0; k < 10; ++k) pub.on_imu(at_rest(static_cast<std::int64_t>(k) * kDt, k), 0);
+  auto st = pub.stats();
+  EXPECT_EQ(st.epochs, 10U);
+  EXPECT_EQ(st.poses, 0U) << "no estimator state yet: epochs go out, poses do not";
+  EXPECT_EQ(st.epochs_by_status[0], 10U);
+  PublishedPose p;
+  EXPECT_FALSE(pub.pop_pose(p));
+
+  channel.publish(level_state(9 * kDt, {1.0, 2.0, 3.0}, 0));
+  {
+    rt::AllocGuard guard;
+    for (std::uint64_t k = 10; k < 210; ++k) pub.on_imu(at_rest(static_cast<std::int64_t>(k) * kDt, k), 0);
+    EXPECT_EQ(guard.allocations(), 0U) << "on_imu allocated on the publisher thread";
+  }
+  st = pub.stats();
+  EXPECT_EQ(st.epochs, 210U);
+  EXPECT_EQ(st.poses, 200U);
+  EXPECT_EQ(st.epochs_by_status[static_cast<std::size_t>(EstimatorStatus::inertial_only)], 200U);
+  EXPECT_EQ(st.can_frames_failed, 0U);
+  // Default rates: 5 pose-group frames every epoch, velocity and rate every 4th epoch.
+  EXPECT_GE(st.can_frames_out, 210U * 5U);
+  std::size_t n = 0;
+  while (pub.pop_pose(p)) {
+    ++n;
+    // At rest and level with exact gravity, the propagated position stays at the state's.
+    EXPECT_NEAR(p.p_w_m[0], 1.0, 1e-9);
+    EXPECT_NEAR(p.p_w_m[2], 3.0, 1e-6);
+  }
+  EXPECT_EQ(n, 200U);
+
+  // A newer state (a re-initialisation) is taken over at once and counted as a reset.
+  channel.publish(level_state(209 * kDt, {-5.0, 0.0, 0.0}, 1));
+  pub.on_imu(at_rest(210 * kDt, 210), 0);
+  ASSERT_TRUE(pub.pop_pose(p));
+  EXPECT_NEAR(p.p_w_m[0], -5.0, 1e-9);
+  EXPECT_EQ(pub.stats().state_resets, 1U);
+}
+
+TEST(PosePublisher, FullBusIsCountedNeverWaitedFor) {
+  drivers::FakeClock clock;
+  drivers::FakeCanBus bus(clock, 4096);
+  bus.set_tx_queue_full(true);
+  rt::LatestValue<StateSnapshot> channel;
+  PosePublisher pub(channel, euroc_noise(), &bus, PoseCanConfig{});
+  for (std::uint64_t k = 0; k < 8; ++k) pub.on_imu(at_rest(static_cast<std::int64_t>(k) * kDt, k), 0);
+  const auto st = pub.stats();
+  EXPECT_EQ(st.epochs, 8U);
+  EXPECT_EQ(st.can_frames_out, 0U);
+  EXPECT_GE(st.can_frames_failed, 8U * 5U);
+}
+
+}  // namespace
+}  // namespace vio::firmware
