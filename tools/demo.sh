@@ -1,21 +1,54 @@
 #!/usr/bin/env bash
-# make demo: the main job on an embedded default. Generates a synthetic EuRoC-format dataset with
-# vio-sim (a wheeled robot in a corridor, 30 s, fixed seed, so every machine replays the same bytes),
-# replays it through vio-firmware at maximum speed, and prints what the run achieved.
+# make demo: the main job on an embedded default. vio-sim generates a EuRoC-format dataset (a wheeled
+# robot in a corridor, 20 s, fixed seed: every machine replays the same bytes); vio-firmware replays
+# it through the real-time pipeline, once as fast as it goes and once in real time (for honest
+# latencies), writing the CAN log and the trajectory; vio-eval scores the trajectory against the
+# simulator's exact ground truth.
 set -euo pipefail
 BUILD=${1:-build/release}
 BIN=$BUILD/bin
 OUT=$BUILD/demo
-DATASET=$OUT/corridor-30s
+DATASET=$OUT/corridor-20s
 mkdir -p "$OUT"
 
 if [ ! -f "$DATASET/.complete" ]; then
-  echo "== generating the demo dataset (vio-sim --profile corridor --duration 30 --seed 1)"
+  echo "== 1. generating the demo dataset: vio-sim --profile corridor --duration 20 --seed 1"
   rm -rf "$DATASET"
-  "$BIN/vio-sim" --out "$DATASET" --profile corridor --duration 30 --seed 1
+  "$BIN/vio-sim" --out "$DATASET" --profile corridor --duration 20 --seed 1
   touch "$DATASET/.complete"
+else
+  echo "== 1. demo dataset already generated: $DATASET"
 fi
 
-echo "== replaying it through the real-time pipeline (vio-firmware --replay --speed max)"
-"$BIN/vio-firmware" --replay "$DATASET" --speed max --stats-out "$OUT/stats.json"
-echo "== statistics: $OUT/stats.json"
+echo
+echo "== 2. replay at maximum speed: vio-firmware --replay $DATASET --speed max"
+"$BIN/vio-firmware" --replay "$DATASET" --speed max --stats-out "$OUT/stats-max.json" \
+  --trajectory-out "$OUT/trajectory.tum" --can-log "$OUT/can.log"
+
+echo
+echo "== 3. replay in real time (latency and pose rate as on the board): --speed 1"
+"$BIN/vio-firmware" --replay "$DATASET" --speed 1 --stats-out "$OUT/stats-1x.json" --can-log "$OUT/can-1x.log" --quiet
+python3 - "$OUT/stats-1x.json" <<'PY'
+import json, sys
+s = json.load(open(sys.argv[1]))
+lat = s["latency_imu_to_can_us"] or {}
+print("pose rate %.1f Hz (IMU 200 Hz), %d poses, %d CAN frames out, %d failed, %d IMU samples dropped"
+      % (s["pose_rate_hz"] or 0, s["poses_out"], s["can_frames_out"], s["can_frames_failed"], s["imu_dropped"]))
+print("IMU sample -> CAN send latency: p50 %s us, p99 %s us, p99.9 %s us, max %s us"
+      % (lat.get("p50"), lat.get("p99"), lat.get("p999"), lat.get("max")))
+print("status share: " + ", ".join("%s %.1f %%" % (k, 100 * v) for k, v in s["status_share"].items()))
+PY
+
+echo
+echo "== 4. accuracy against the simulator's ground truth: vio-eval --align posyaw"
+"$BIN/vio-eval" --gt "$DATASET/mav0/state_groundtruth_estimate0/data.csv" --est "$OUT/trajectory.tum" \
+  --align posyaw --json "$OUT/eval.json" --plot "$OUT/eval.png" || true
+
+echo
+echo "== 5. one pose epoch from the CAN log (epoch 250), decoded by the C99 consumer of vio_can.h"
+awk '/ 300#/ { n++ } n == 250' "$OUT/can.log" | "$BIN/vio-can-decode-candump" | grep -v '^summary'
+
+echo
+echo "The estimator stage is still IMU-only (static start, then dead reckoning, status inertial_only):"
+echo "the visual-inertial smoother is not built yet, so the accuracy above is that of pure inertial"
+echo "navigation. Files: $OUT (stats-*.json, trajectory.tum, can.log, eval.json, eval.png)."

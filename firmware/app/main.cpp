@@ -109,6 +109,15 @@ int run(const vio::firmware::CliOptions& opt) {
   firmware::PosePublisher publisher(state, noise, can_bus.get(), firmware::PoseCanConfig{}, opt.speed <= 0.0);
   firmware::SensorPipelineConfig config;
   config.lossless = opt.speed <= 0.0;  // a replay at max speed must not lose anything
+  if (opt.speed > 0.0) {
+    // Paced like the board, so scheduled like the board: SCHED_FIFO above everything else, the
+    // IMU-to-CAN path highest. (At max speed the threads never idle, and FIFO would starve the
+    // machine; they stay SCHED_OTHER.) Without CAP_SYS_NICE each thread reports why and carries on.
+    config.imu_thread.fifo_priority = 80;
+    config.publisher_thread.fifo_priority = 78;
+    config.camera_thread.fifo_priority = 70;
+    config.estimator_thread.fifo_priority = 60;
+  }
   firmware::SensorPipeline pipeline(imu, camera, estimator, config, &publisher);
 
   std::signal(SIGINT, on_signal);

@@ -108,8 +108,11 @@ void PosePublisher::on_imu(const hal::ImuSample& sample, std::int64_t read_mono_
       for (int c = 0; c < 3; ++c) p3[static_cast<std::size_t>(r * 3 + c)] = P(6 + r, 6 + c);  // [dphi dv dp ...]
     }
     pose.position_sigma_m = largest_sigma_3x3(p3);
-    pose.yaw_sigma_rad = std::sqrt(std::max(0.0, P(2, 2)));
-    pose.roll_pitch_sigma_rad = std::sqrt(std::max(0.0, std::max(P(0, 0), P(1, 1))));
+    // The attitude error dphi is in the body frame (R <- R Exp(dphi)); yaw and roll/pitch are about
+    // world axes, so rotate its covariance: Cov_w = R Cov_phi R^T.
+    const Eigen::Matrix3d cov_att_w = x.R_w_i * P.topLeftCorner<3, 3>() * x.R_w_i.transpose();
+    pose.yaw_sigma_rad = std::sqrt(std::max(0.0, cov_att_w(2, 2)));
+    pose.roll_pitch_sigma_rad = std::sqrt(std::max(0.0, std::max(cov_att_w(0, 0), cov_att_w(1, 1))));
     pose.imu_only = status_ != EstimatorStatus::tracking;
   } else {
     constexpr double nan = std::numeric_limits<double>::quiet_NaN();
