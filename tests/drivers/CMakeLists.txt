@@ -31,3 +31,10 @@ vio_add_fuzzer(replay_sensor_yaml_fuzz
   SOURCES fuzz/replay_sensor_yaml_fuzz.cpp
   LIBS vio::drivers_replay yaml-cpp
   CORPUS ${PROJECT_SOURCE_DIR}/tests/fuzz/corpus/replay_sensor_yaml_fuzz)
+
+# socketcan (SocketCanBus on raw CAN sockets). Host tests need no CAN interface: the kernel is
+# scripted through CanSocketOps; the tests against vcan in a qemu guest are in tests/hil/.
+vio_add_test(socketcan_frame_test LABELS unit SOURCES socketcan_frame_test.cpp LIBS vio::drivers_socketcan)
+vio_add_test(socketcan_bus_test LABELS unit SOURCES socketcan_bus_test.cpp LIBS vio::drivers_socketcan)
+vio_add_test(socketcan_alloc_test LABELS unit SOURCES socketcan_alloc_test.cpp
+  LIBS vio::drivers_socketcan vio::rt_alloc_guard)
