@@ -80,7 +80,9 @@ void mark_rt_section(bool entering) {
 TEST(SensorPipeline, MergesByTimeAndAccountsForEverything) {
   ASSERT_TRUE(vio::rt::alloc_guard::replacement_active());
   MonotonicTestClock clock;
-  const std::int64_t t0 = clock.now_ns() + 20'000'000;
+  // Far enough ahead that the threads and drivers are up before the first sample falls due (the fake
+  // camera skips, uncounted, frames that fall due while it is stopped, as V4L2 does).
+  const std::int64_t t0 = clock.now_ns() + 500'000'000;
   vio::drivers::FakeImu imu(clock, vio::drivers::FakeImu::stationary(t0, 5'000'000, 200));  // 1 s, 200 Hz
   vio::drivers::FakeCameraConfig cc;
   for (int k = 0; k < 20; ++k) cc.schedule_t_ns.push_back(t0 + 2'500'000 + k * 50'000'000LL);  // 20 Hz
@@ -131,7 +133,7 @@ TEST(SensorPipeline, MergesByTimeAndAccountsForEverything) {
 
 TEST(SensorPipeline, SlowConsumerDropsAreCountedNotLost) {
   MonotonicTestClock clock;
-  const std::int64_t t0 = clock.now_ns() + 10'000'000;
+  const std::int64_t t0 = clock.now_ns() + 500'000'000;
   vio::drivers::FakeImu imu(clock, vio::drivers::FakeImu::stationary(t0, 5'000'000, 100));
   vio::drivers::FakeCameraConfig cc;
   for (int k = 0; k < 100; ++k) cc.schedule_t_ns.push_back(t0 + k * 5'000'000LL);  // 200 Hz frames

@@ -18,6 +18,9 @@ constexpr std::int64_t kReadTimeoutNs = 20 * rt::kNsPerMs;
 constexpr std::int64_t kFullRingBackoffNs = 50 * rt::kNsPerUs;
 constexpr std::int64_t kIdleBackoffNs = 200 * rt::kNsPerUs;
 constexpr std::int64_t kPublisherIdleNs = 50 * rt::kNsPerUs;
+constexpr std::int64_t kBarrierPollNs = 100 * rt::kNsPerUs;
+// A driver error (the driver counts it and recovers): do not spin on it.
+constexpr std::int64_t kDriverErrorBackoffNs = 1 * rt::kNsPerMs;
 
 struct QueuedFrame {
   hal::Frame frame;
@@ -50,15 +53,11 @@ SensorPipeline::~SensorPipeline() { stop(); }
 
 std::string SensorPipeline::start() {
   if (!threads_.empty()) return "pipeline already started";
-  if (const hal::IoStatus s = imu_.start(); s != hal::IoStatus::ok) {
-    return std::string("IMU did not start: ") + hal::to_string(s);
-  }
-  if (const hal::IoStatus s = camera_.start(); s != hal::IoStatus::ok) {
-    imu_.stop();
-    return std::string("camera did not start: ") + hal::to_string(s);
-  }
-  threads_.reserve(4);
-  // The consumers first, so the readers never fill a ring before anyone drains it.
+  // Threads first, drivers second: a thread's start-up (creation, stack pre-fault, locking its
+  // memory) takes milliseconds, and samples that fall due meanwhile would open every run with a
+  // latency spike. The threads wait at a barrier until the drivers run.
+  const std::size_t n_threads = publisher_ != nullptr ? 4 : 3;
+  threads_.reserve(n_threads);
   threads_.emplace_back(config_.estimator_thread, [this](rt::StopToken t) { estimator_main(t); });
   if (publisher_ != nullptr) {
     threads_.emplace_back(config_.publisher_thread, [this](rt::StopToken t) { publisher_main(t); });
@@ -67,7 +66,32 @@ std::string SensorPipeline::start() {
   }
   threads_.emplace_back(config_.imu_thread, [this](rt::StopToken t) { imu_main(t); });
   threads_.emplace_back(config_.camera_thread, [this](rt::StopToken t) { camera_main(t); });
+  while (threads_ready_.load(std::memory_order_acquire) < n_threads) rt::sleep_for_ns(kBarrierPollNs);
+
+  std::string error;
+  if (const hal::IoStatus st = imu_.start(); st != hal::IoStatus::ok) {
+    error = std::string("IMU did not start: ") + hal::to_string(st);
+  } else if (const hal::IoStatus sc = camera_.start(); sc != hal::IoStatus::ok) {
+    imu_.stop();
+    error = std::string("camera did not start: ") + hal::to_string(sc);
+  }
+  if (!error.empty()) {
+    for (auto& t : threads_) t.request_stop();
+    go_.store(true, std::memory_order_release);
+    for (auto& t : threads_) t.join();
+    threads_.clear();
+    return error;
+  }
+  drivers_started_ = true;
+  go_.store(true, std::memory_order_release);
   return {};
+}
+
+// Each thread: announce readiness, then wait for the drivers (or a stop) before its loop.
+bool SensorPipeline::wait_for_go(rt::StopToken stop) noexcept {
+  threads_ready_.fetch_add(1, std::memory_order_acq_rel);
+  while (!go_.load(std::memory_order_acquire)) rt::sleep_for_ns(kBarrierPollNs);
+  return !stop.stop_requested();
 }
 
 void SensorPipeline::stop() {
@@ -75,9 +99,10 @@ void SensorPipeline::stop() {
   for (auto& t : threads_) {
     if (t.joinable()) t.join();
   }
-  if (!threads_.empty()) {
+  if (drivers_started_) {
     camera_.stop();
     imu_.stop();
+    drivers_started_ = false;
   }
   // Frames still queued were never handed on: give their buffers back.
   QueuedFrame q;
@@ -111,6 +136,7 @@ void SensorPipeline::push_or_count(Ring& ring, const T& v, std::atomic<std::uint
 }
 
 void SensorPipeline::publisher_main(rt::StopToken stop) {
+  if (!wait_for_go(stop)) return;
   const SteadyStateScope steady(config_.steady_state_hook);
   while (!stop.stop_requested()) {
     const bool imu_done = imu_done_.load(std::memory_order_acquire);
@@ -130,13 +156,17 @@ void SensorPipeline::publisher_main(rt::StopToken stop) {
 }
 
 void SensorPipeline::imu_main(rt::StopToken stop) {
+  if (!wait_for_go(stop)) return;
   std::array<hal::ImuSample, 64> batch{};
   const SteadyStateScope steady(config_.steady_state_hook);
   while (!stop.stop_requested()) {
     std::size_t n = 0;
     const hal::IoStatus s = imu_.read(std::span<hal::ImuSample>(batch), n, kReadTimeoutNs);
     if (s == hal::IoStatus::end_of_stream) break;
-    if (s != hal::IoStatus::ok) continue;  // timeout, or an error the driver counts and recovers
+    if (s != hal::IoStatus::ok) {
+      if (s != hal::IoStatus::timeout) rt::sleep_for_ns(kDriverErrorBackoffNs);
+      continue;  // an error the driver counts and recovers from
+    }
     const std::int64_t read_mono_ns = rt::monotonic_now_ns();
     imu_in_.fetch_add(n, std::memory_order_relaxed);
     for (std::size_t k = 0; k < n; ++k) {
@@ -150,12 +180,16 @@ void SensorPipeline::imu_main(rt::StopToken stop) {
 }
 
 void SensorPipeline::camera_main(rt::StopToken stop) {
+  if (!wait_for_go(stop)) return;
   const SteadyStateScope steady(config_.steady_state_hook);
   while (!stop.stop_requested()) {
     QueuedFrame q;
     const hal::IoStatus s = camera_.acquire(q.frame, kReadTimeoutNs);
     if (s == hal::IoStatus::end_of_stream) break;
-    if (s != hal::IoStatus::ok) continue;
+    if (s != hal::IoStatus::ok) {
+      if (s != hal::IoStatus::timeout) rt::sleep_for_ns(kDriverErrorBackoffNs);
+      continue;
+    }
     q.acquired_mono_ns = rt::monotonic_now_ns();
     frames_in_.fetch_add(1, std::memory_order_relaxed);
     while (!rings_->frames.try_push(q)) {
@@ -178,6 +212,7 @@ void SensorPipeline::camera_main(rt::StopToken stop) {
 void SensorPipeline::estimator_main(rt::StopToken stop) {
   std::int64_t last_imu_t_ns = INT64_MIN;
   std::int64_t last_frame_t_ns = INT64_MIN;
+  if (!wait_for_go(stop)) return;
   const SteadyStateScope steady(config_.steady_state_hook);
   while (!stop.stop_requested()) {
     bool progressed = false;

@@ -63,7 +63,7 @@ class SensorPipeline {
   SensorPipeline(const SensorPipeline&) = delete;
   SensorPipeline& operator=(const SensorPipeline&) = delete;
 
-  // Starts the drivers and the threads. Returns an empty string, or why it could not start.
+  // Starts the threads, then the drivers. Returns an empty string, or why it could not start.
   std::string start();
   // True once both sources reported end_of_stream and everything was handed to the sink (and to
   // the publisher, when there is one).
@@ -83,6 +83,7 @@ class SensorPipeline {
   void camera_main(rt::StopToken stop);
   void estimator_main(rt::StopToken stop);
   void publisher_main(rt::StopToken stop);
+  bool wait_for_go(rt::StopToken stop) noexcept;
   template <class Ring, class T>
   void push_or_count(Ring& ring, const T& v, std::atomic<std::uint64_t>& dropped, rt::StopToken stop);
 
@@ -96,6 +97,9 @@ class SensorPipeline {
 
   std::atomic<bool> imu_done_{false};
   std::atomic<bool> camera_done_{false};
+  std::atomic<std::size_t> threads_ready_{0};
+  std::atomic<bool> go_{false};
+  bool drivers_started_ = false;
   std::atomic<bool> publisher_done_{false};
   std::atomic<bool> finished_{false};
   std::atomic<std::uint64_t> imu_in_{0}, imu_ring_dropped_{0}, frames_in_{0}, frames_ring_dropped_{0};
