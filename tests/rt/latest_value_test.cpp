@@ -121,9 +121,9 @@ TEST(LatestValueStress, ReadersSeeOnlyConsistentMonotonicValues) {
   LatestValue<Sample> lv;
   std::atomic<bool> done{false};
   constexpr int kReaders = 2;
-  // Each reader's latest version seen; the writer waits for it after every burst (see below).
+  // Each reader's latest version seen; the writer waits a little for it after every burst (below).
   std::atomic<std::uint64_t> seen[kReaders] = {};
-  struct ReaderStats {
+  struct alignas(64) ReaderStats {  // one cache line each: the readers must not false-share
     std::uint64_t reads = 0;
     std::uint64_t failed_tries = 0;
     std::uint64_t torn = 0;
@@ -164,10 +164,10 @@ TEST(LatestValueStress, ReadersSeeOnlyConsistentMonotonicValues) {
 
   // Publishes come back to back or with short uneven gaps (an empty loop of 0..120 iterations), so
   // readers both overlap writes constantly (exercising the torn-copy detection) and succeed often.
-  // Every kBurst publishes the writer also gives the readers up to ~50 us (TSan: 500 us) to catch up with its
-  // latest version, so that they check many distinct versions; the wait is bounded so that an
-  // oversubscribed machine (a reader descheduled for a whole time slice) cannot stretch the test,
-  // it only lowers the number of distinct versions seen.
+  // Every kBurst publishes the writer also gives the readers up to ~50 us (TSan: 500 us) to catch
+  // up with its latest version, so that they check many distinct versions; the wait is bounded so
+  // that an oversubscribed machine (a reader descheduled for a whole time slice) cannot stretch the
+  // test, it only lowers the number of distinct versions seen.
   constexpr std::uint64_t kBurst = 1024;
   for (std::uint64_t i = 1; i <= writes; ++i) {
     lv.publish(make_sample(i));

@@ -2,12 +2,13 @@
 // in one run: two threads handing items over (producer = benchmark thread, consumer = an RtThread),
 // and one thread doing a push/pop pair. Time per iteration is ns per item.
 //
-// In the two-thread cases both threads are pinned to different CPUs and, when the process may
-// (root / CAP_SYS_NICE), run SCHED_FIFO priority 10, as the firmware's real-time threads would: on a
-// machine shared with other work (parallel builds, ctest -j) a SCHED_OTHER spinner is descheduled
-// for whole time slices and both queues then measure the scheduler, not themselves. The label of
-// each result says which policy was in force. Set VIO_BENCH_NO_FIFO=1 to stay SCHED_OTHER. Kernel
-// RT throttling (sched_rt_runtime_us) keeps the rest of the machine alive meanwhile.
+// The two-thread cases pin the threads to two different CPUs (the single-thread cases to one) and,
+// when the process may (root / CAP_SYS_NICE), run them SCHED_FIFO priority 10, as the firmware's
+// real-time threads would run: on a machine shared with other work (parallel builds, ctest -j) a
+// SCHED_OTHER spinner is descheduled for whole time slices, and both queues then measure the
+// scheduler rather than themselves. Each result's label says which policy was in force; set
+// VIO_BENCH_NO_FIFO=1 to stay SCHED_OTHER. Kernel RT throttling (sched_rt_runtime_us) keeps the
+// rest of the machine responsive meanwhile.
 #include <benchmark/benchmark.h>
 #include <pthread.h>
 #include <sched.h>
@@ -105,23 +106,33 @@ class ProducerSetup {
 template <class Q>
 void two_threads(benchmark::State& state) {
   auto q = std::make_unique<Q>();
-  const bool two_cpus = nth_allowed_cpu(1) >= 0;
-  const bool fifo = fifo_wanted();
-  ProducerSetup producer(two_cpus ? nth_allowed_cpu(0) : -1, fifo);
+  // CPUs from the unrestricted mask, before anything is pinned. SCHED_FIFO only with two CPUs: two
+  // equal-priority FIFO spinners on one CPU would wait for each other until RT throttling.
+  const int cpu0 = nth_allowed_cpu(0);
+  const int cpu1 = nth_allowed_cpu(1);
+  const bool two_cpus = cpu1 >= 0;
+  const bool fifo_requested = fifo_wanted() && two_cpus;
   std::uint64_t received = 0;
-  vio::rt::RtThread consumer(
-      {.name = "bench-consumer", .fifo_priority = fifo ? kBenchFifoPriority : 0, .cpu = two_cpus ? nth_allowed_cpu(1) : -1},
-      [&] {
-        std::uint64_t v = 0;
-        for (;;) {
-          if (!q->try_pop(v)) {
-            vio::rt::cpu_relax();
-            continue;
-          }
-          if (v == kStop) break;
-          ++received;
-        }
-      });
+  // The consumer first, while this thread is still SCHED_OTHER and unpinned (it inherits both).
+  vio::rt::RtThread consumer({.name = "bench-consumer", .fifo_priority = fifo_requested ? kBenchFifoPriority : 0,
+                              .cpu = two_cpus ? cpu1 : -1},
+                             [&] {
+                               // Counted locally: `received` lives in the producer's stack frame,
+                               // and writing it per item would false-share with the producer.
+                               std::uint64_t n = 0;
+                               std::uint64_t v = 0;
+                               for (;;) {
+                                 if (!q->try_pop(v)) {
+                                   vio::rt::cpu_relax();
+                                   continue;
+                                 }
+                                 if (v == kStop) break;
+                                 ++n;
+                               }
+                               received = n;
+                             });
+  const bool consumer_pinned = two_cpus && consumer.report().affinity.ok();
+  ProducerSetup producer(consumer_pinned ? cpu0 : -1, fifo_requested && consumer_pinned);
   const bool both_fifo = producer.fifo() && consumer.report().priority.ok();
 
   std::uint64_t i = 0;
@@ -133,12 +144,14 @@ void two_threads(benchmark::State& state) {
   consumer.join();
   if (received != i) state.SkipWithError("items lost");
   state.SetItemsProcessed(static_cast<std::int64_t>(state.iterations()));
-  state.SetLabel(std::string(both_fifo ? "SCHED_FIFO" : "SCHED_OTHER") + (two_cpus ? ", 2 CPUs" : ", 1 CPU"));
+  state.SetLabel(std::string(both_fifo ? "SCHED_FIFO" : "SCHED_OTHER") + (consumer_pinned ? ", pinned to 2 CPUs" : ", unpinned"));
 }
 
 template <class Q>
 void one_thread_push_pop(benchmark::State& state) {
   auto q = std::make_unique<Q>();
+  ProducerSetup self(nth_allowed_cpu(0), fifo_wanted());
+  state.SetLabel(self.fifo() ? "SCHED_FIFO" : "SCHED_OTHER");
   std::uint64_t i = 0;
   std::uint64_t v = 0;
   for (auto _ : state) {
