@@ -2,3 +2,4 @@
 add_subdirectory(camera)
 add_subdirectory(trajectory)
 add_subdirectory(imu)
+add_subdirectory(frontend)

@@ -23,3 +23,24 @@ vio_add_test(imu_static_propagator_test LABELS unit SOURCES imu_static_propagato
 # Links the operator new/delete replacement: keep it in its own executable.
 vio_add_test(imu_alloc_test LABELS unit SOURCES imu_alloc_test.cpp
   LIBS vio::core_imu vio::rt_alloc_guard)
+# vio_core/frontend: detection, KLT, 2-point RANSAC, stereo; real EuRoC images from ../shared/data
+# (skipped when absent) and vio-sim corridor images rendered in-process.
+set(VIO_FRONTEND_TEST_DEFS VIO_SHARED_DATA_DIR="${PROJECT_SOURCE_DIR}/../shared/data")
+vio_add_test(frontend_euroc_test LABELS unit SOURCES frontend_euroc_test.cpp
+  LIBS vio::core_frontend vio::drivers_replay vio::tools_sim VioOpenCV::imgproc)
+target_compile_definitions(frontend_euroc_test PRIVATE ${VIO_FRONTEND_TEST_DEFS})
+vio_add_test(frontend_sim_test LABELS unit SOURCES frontend_sim_test.cpp LIBS vio::core_frontend vio::tools_sim)
+# Links the operator new/delete replacement: keep it in its own executable.
+vio_add_test(frontend_alloc_test LABELS unit SOURCES frontend_alloc_test.cpp
+  LIBS vio::core_frontend vio::drivers_replay vio::tools_sim vio::rt_alloc_guard)
+target_compile_definitions(frontend_alloc_test PRIVATE ${VIO_FRONTEND_TEST_DEFS})
+if(VIO_BUILD_BENCHMARKS)
+  add_executable(frontend_bench frontend_bench.cpp)
+  vio_target_defaults(frontend_bench)
+  target_compile_definitions(frontend_bench PRIVATE ${VIO_FRONTEND_TEST_DEFS})
+  target_link_libraries(frontend_bench PRIVATE vio::core_frontend vio::drivers_replay vio::tools_sim
+    benchmark::benchmark)
+  add_test(NAME frontend_bench COMMAND frontend_bench)
+  set_tests_properties(frontend_bench PROPERTIES LABELS bench TIMEOUT 300 WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
+endif()
+vio_add_test(frontend_ransac_test LABELS unit SOURCES frontend_ransac_test.cpp LIBS vio::core_frontend)
