@@ -7,6 +7,9 @@ function(vio_target_sanitizers target)
   if(VIO_SANITIZE)
     list(JOIN VIO_SANITIZE "," _san)
     target_compile_options(${target} PRIVATE -fsanitize=${_san} -fno-omit-frame-pointer -fno-sanitize-recover=all)
+    # The sanitizers' inserted checks make GCC's -Wnull-dereference flag libstdc++'s own code
+    # (std::vector::size after inlining); the sanitizer itself catches real null dereferences.
+    target_compile_options(${target} PRIVATE $<$<COMPILE_LANGUAGE:CXX>:-Wno-null-dereference>)
     target_link_options(${target} PUBLIC -fsanitize=${_san})
   endif()
 endfunction()
