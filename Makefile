@@ -1,11 +1,11 @@
 # The two set-up commands of the README, and the steps behind them.
 #   make demo   install missing deps, build the release preset, run the firmware on the default replay
 #   make test   install missing deps, build, run the test suite; with CI=true also TSan, ASan+UBSan
-#               and the aarch64 cross build under qemu-aarch64
+#               and the aarch64 cross build under qemu-aarch64, and a 60 s libFuzzer run per parser
 JOBS ?= $(shell nproc)
 CI ?=
 
-.PHONY: demo test deps build test-release test-tsan test-asan test-cross bench clean
+.PHONY: demo test deps build test-release test-tsan test-asan test-fuzz test-cross bench clean
 
 deps:
 	@toolchain/install-deps.sh $(if $(filter true,$(CI)),--cross --sanitize,)
@@ -17,7 +17,7 @@ build: deps
 demo: build
 	@tools/demo.sh build/release
 
-test: test-release $(if $(filter true,$(CI)),test-tsan test-asan test-cross,)
+test: test-release $(if $(filter true,$(CI)),test-tsan test-asan test-fuzz test-cross,)
 
 test-release: build
 	ctest --preset release -j $(JOBS)
@@ -31,6 +31,13 @@ test-asan: deps
 	cmake --preset asan
 	cmake --build --preset asan -j $(JOBS)
 	ctest --preset asan -j $(JOBS) -L unit
+
+# Every parser's libFuzzer target for VIO_FUZZ_SECONDS (60 s) from its seed corpus; a finding fails.
+test-fuzz:
+	@toolchain/install-deps.sh --sanitize
+	cmake --preset fuzz
+	cmake --build --preset fuzz -j $(JOBS) --target vio_fuzzers
+	ctest --preset fuzz -j $(JOBS)
 
 test-cross:
 	@toolchain/install-deps.sh --cross

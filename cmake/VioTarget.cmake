@@ -88,6 +88,10 @@ function(vio_add_fuzzer name)
     target_compile_options(${name} PRIVATE -fsanitize=fuzzer)
     target_link_options(${name} PRIVATE -fsanitize=fuzzer)
     target_link_libraries(${name} PRIVATE ${A_LIBS})
+    if(NOT TARGET vio_fuzzers)
+      add_custom_target(vio_fuzzers)  # `cmake --build --preset fuzz --target vio_fuzzers`: fuzzers only
+    endif()
+    add_dependencies(vio_fuzzers ${name})
     set(_work ${CMAKE_CURRENT_BINARY_DIR}/${name}-corpus)
     add_test(NAME ${name}.fuzz
       COMMAND ${CMAKE_COMMAND} -E env sh -c

@@ -2,3 +2,8 @@
 add_subdirectory(fake)
 add_subdirectory(replay)
 add_subdirectory(socketcan)
+
+# vio::drivers: every driver family in one name (the fakes stay separate: tests only).
+add_library(vio_drivers INTERFACE)
+add_library(vio::drivers ALIAS vio_drivers)
+target_link_libraries(vio_drivers INTERFACE vio::drivers_replay vio::drivers_socketcan)

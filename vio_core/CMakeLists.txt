@@ -3,3 +3,8 @@ add_subdirectory(camera)
 add_subdirectory(trajectory)
 add_subdirectory(imu)
 add_subdirectory(frontend)
+
+# vio::core: the whole module in one name, for code that wants all of it.
+add_library(vio_core INTERFACE)
+add_library(vio::core ALIAS vio_core)
+target_link_libraries(vio_core INTERFACE vio::core_camera vio::core_trajectory vio::core_imu vio::core_frontend)
