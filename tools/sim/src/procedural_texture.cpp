@@ -1,5 +1,8 @@
 #include "vio/tools/sim/procedural_texture.hpp"
 
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+
 #include <algorithm>
 #include <cmath>
 #include <stdexcept>
@@ -141,6 +144,23 @@ MipTexture make_procedural_texture(int size_log2, uint64_t seed) {
   }
   for (float& p : img) p = std::clamp(p, 0.02f, 0.98f);
   return MipTexture(size_log2, std::move(img));
+}
+
+MipTexture load_image_texture(const std::string& path, int size_log2) {
+  const cv::Mat img = cv::imread(path, cv::IMREAD_GRAYSCALE);
+  if (img.empty()) throw std::runtime_error("texture image '" + path + "': cannot be read or decoded");
+  const int n = 1 << size_log2;
+  cv::Mat resized;
+  cv::resize(img, resized, cv::Size(n, n), 0.0, 0.0, cv::INTER_AREA);
+  std::vector<float> texels(static_cast<std::size_t>(n) * static_cast<std::size_t>(n));
+  for (int y = 0; y < n; ++y) {
+    const auto* row = resized.ptr<std::uint8_t>(y);
+    for (int x = 0; x < n; ++x) {
+      // Same range as the procedural textures: never pure black or white, so lighting stays visible.
+      texels[static_cast<std::size_t>(y * n + x)] = 0.02f + 0.96f * static_cast<float>(row[x]) / 255.0f;
+    }
+  }
+  return MipTexture(size_log2, std::move(texels));
 }
 
 }  // namespace vio::tools

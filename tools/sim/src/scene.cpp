@@ -38,7 +38,11 @@ Scene build_scene(const std::vector<Eigen::Vector3d>& path_m, const SceneLayout&
   Scene s;
   GaussianRng rng(seed);
   for (int k = 0; k < texture_count; ++k) {
-    s.textures.push_back(make_procedural_texture(texture_log2, derive_seed(seed, 100 + static_cast<uint64_t>(k))));
+    if (static_cast<std::size_t>(k) < layout.texture_images.size()) {
+      s.textures.push_back(load_image_texture(layout.texture_images[static_cast<std::size_t>(k)], texture_log2));
+    } else {
+      s.textures.push_back(make_procedural_texture(texture_log2, derive_seed(seed, 100 + static_cast<uint64_t>(k))));
+    }
   }
   Eigen::Vector3d lo = Eigen::Vector3d::Constant(std::numeric_limits<double>::infinity());
   Eigen::Vector3d hi = -lo;

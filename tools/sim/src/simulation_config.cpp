@@ -162,7 +162,14 @@ void apply_config_text(std::string_view yaml_text, std::string_view file, Simula
         else if (key == "wall_margin_m") c.layout->wall_margin_m = get_double(v, file, full);
         else if (key == "box_density_per_m2") c.layout->box_density_per_m2 = get_double(v, file, full);
         else if (key == "box_clearance_m") c.layout->box_clearance_m = get_double(v, file, full);
-        else bad(file, full, "one of indoor, wall_margin_m, box_density_per_m2, box_clearance_m");
+        else if (key == "texture_images") {
+          if (!v.IsSequence()) bad(file, full, "a list of image file names");
+          c.layout->texture_images.clear();
+          for (const auto& item : v) {
+            if (!item.IsScalar()) bad(file, full, "a list of image file names");
+            c.layout->texture_images.push_back(item.as<std::string>());
+          }
+        } else bad(file, full, "one of indoor, wall_margin_m, box_density_per_m2, box_clearance_m, texture_images");
       } else {
         bad(file, name, "a section named imu, camera, spline or scene");
       }

@@ -5,6 +5,7 @@
 // gradients, plus random rectangles, discs and lines that create sharp edges and Shi-Tomasi corners.
 // All textures tile (period = size), so faces of any extent can be covered.
 #include <cstdint>
+#include <string>
 #include <vector>
 
 namespace vio::tools {
@@ -30,5 +31,9 @@ class MipTexture {
 
 // A texture of 2^size_log2 texels square; deterministic in `seed`.
 MipTexture make_procedural_texture(int size_log2, uint64_t seed);
+
+// A texture from an image file (grey, area-resampled to 2^size_log2 square, texels in [0.02, 0.98]).
+// Throws std::runtime_error naming the file when it cannot be read or decoded.
+MipTexture load_image_texture(const std::string& path, int size_log2);
 
 }  // namespace vio::tools

@@ -10,6 +10,8 @@
 
 #include <Eigen/Core>
 
+#include <string>
+
 #include "vio/tools/sim/procedural_texture.hpp"
 
 namespace vio::tools {
@@ -54,6 +56,10 @@ struct SceneLayout {
   double box_density_per_m2 = 0.05;    // random clutter boxes per m^2 of floor
   double box_clearance_m = 0.8;        // clutter keeps this far from the path
   std::vector<SceneBoxHint> structure; // fixed structure (e.g. the inner wall block of a corridor loop)
+  // Real photographs used as the first textures (the rest stay procedural): any image OpenCV reads,
+  // taken as grey, resized to the texture size and scaled to the procedural textures' range, so
+  // corners and KLT see real image statistics. Throws std::runtime_error naming an unreadable file.
+  std::vector<std::string> texture_images;
 };
 
 // Builds room + structure + random clutter around `path_m` (camera / body positions), with

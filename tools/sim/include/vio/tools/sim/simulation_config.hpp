@@ -51,7 +51,8 @@ core::CameraCalibration euroc_cam1_calibration();
 //   camera: rate_hz, exposure_ms, stereo_baseline_m, motion_blur_max_subframes, vignetting,
 //           read_noise_dn, shot_noise_gain, illumination_amplitude, noise (bool)
 //   spline: knot_spacing_s, smoothing_half_window_s
-//   scene:  indoor (bool), wall_margin_m, box_density_per_m2, box_clearance_m
+//   scene:  indoor (bool), wall_margin_m, box_density_per_m2, box_clearance_m, texture_images (list of
+//           image files used as the first textures; the rest stay procedural)
 // Throws std::invalid_argument naming the file, the key and what was expected.
 void apply_config_file(const std::filesystem::path& file, SimulationConfig& config);
 void apply_config_text(std::string_view yaml_text, std::string_view file_name, SimulationConfig& config);
