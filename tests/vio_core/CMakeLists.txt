@@ -44,3 +44,5 @@ if(VIO_BUILD_BENCHMARKS)
   set_tests_properties(frontend_bench PROPERTIES LABELS bench TIMEOUT 300 WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
 endif()
 vio_add_test(frontend_ransac_test LABELS unit SOURCES frontend_ransac_test.cpp LIBS vio::core_frontend)
+# vio_core/estimator: residual Jacobians, marginalisation, the smoother on a synthetic scenario.
+vio_add_test(estimator_factors_test LABELS unit SOURCES estimator_factors_test.cpp LIBS vio::core_estimator)

@@ -1,0 +1,229 @@
+// Numerical-Jacobian checks of every residual of the smoother, and the marginalisation prior against
+// marginalising a dense Gaussian.
+#include <random>
+
+#include <Eigen/Cholesky>
+#include <Eigen/Geometry>
+#include <gtest/gtest.h>
+
+#include "vio/core/estimator/imu_factor.hpp"
+#include "vio/core/estimator/inverse_depth_reprojection.hpp"
+#include "vio/core/estimator/marginalization_prior.hpp"
+#include "vio/core/estimator/window_state.hpp"
+#include "vio/core/imu/so3.hpp"
+
+namespace vio::core {
+namespace {
+
+Eigen::Matrix3d random_rotation(std::mt19937& rng, double scale = 1.0) {
+  std::normal_distribution<double> n(0.0, scale);
+  return so3_exp(Eigen::Vector3d(n(rng), n(rng), n(rng)));
+}
+
+BodyPose perturbed(const BodyPose& x, int k, double eps) {
+  BodyPose y = x;
+  if (k < 3) {
+    Eigen::Vector3d d = Eigen::Vector3d::Zero();
+    d[k] = eps;
+    y.R_w_i = x.R_w_i * so3_exp(d);
+  } else {
+    y.p_w[k - 3] += eps;
+  }
+  return y;
+}
+
+TEST(InverseDepthReprojection, ZeroResidualAtTheTruePoint) {
+  std::mt19937 rng(3);
+  Eigen::Isometry3d T_i_c = Eigen::Isometry3d::Identity();
+  T_i_c.linear() = random_rotation(rng, 0.3);
+  T_i_c.translation() = Eigen::Vector3d(0.05, -0.02, 0.01);
+  const BodyPose host{random_rotation(rng, 0.2), Eigen::Vector3d(0.1, 0.2, 0.3)};
+  const BodyPose target{host.R_w_i * so3_exp(Eigen::Vector3d(0.02, -0.03, 0.05)), Eigen::Vector3d(0.4, 0.1, 0.25)};
+  const Eigen::Vector3d b(0.1, -0.05, 1.0);
+  const double depth = 4.0;
+  // Where the point lands in the target camera.
+  const Eigen::Vector3d p_w = host.R_w_i * (T_i_c * (b * depth)) + host.p_w;
+  const Eigen::Vector3d p_i = target.R_w_i.transpose() * (p_w - target.p_w);
+  const Eigen::Vector3d p_c = T_i_c.inverse() * p_i;
+  Eigen::Vector2d r;
+  ASSERT_TRUE(inverse_depth_reprojection(host, target, T_i_c, T_i_c, b, 1.0 / depth, p_c.head<2>() / p_c.z(), r));
+  EXPECT_LT(r.norm(), 1e-12);
+  // Behind the target camera: refused.
+  const BodyPose behind{target.R_w_i, p_w + target.R_w_i * (T_i_c.linear() * Eigen::Vector3d(0, 0, 1.0))};
+  EXPECT_FALSE(inverse_depth_reprojection(host, behind, T_i_c, T_i_c, b, 1.0 / depth, Eigen::Vector2d::Zero(), r));
+}
+
+void check_reprojection_jacobians(const BodyPose& host, const BodyPose& target, const Eigen::Isometry3d& T_i_ch,
+                                  const Eigen::Isometry3d& T_i_ct, double rho) {
+  const Eigen::Vector3d b(0.12, -0.07, 1.0);
+  const Eigen::Vector2d obs(0.05, 0.02);
+  Eigen::Vector2d r0;
+  ReprojectionJacobians J;
+  ASSERT_TRUE(inverse_depth_reprojection(host, target, T_i_ch, T_i_ct, b, rho, obs, r0, &J));
+  const double eps = 1e-6;
+  for (int k = 0; k < 6; ++k) {
+    Eigen::Vector2d rp, rm;
+    ASSERT_TRUE(inverse_depth_reprojection(perturbed(host, k, eps), target, T_i_ch, T_i_ct, b, rho, obs, rp));
+    ASSERT_TRUE(inverse_depth_reprojection(perturbed(host, k, -eps), target, T_i_ch, T_i_ct, b, rho, obs, rm));
+    EXPECT_LT(((rp - rm) / (2 * eps) - J.d_host.col(k)).norm(), 1e-7) << "host column " << k;
+    ASSERT_TRUE(inverse_depth_reprojection(host, perturbed(target, k, eps), T_i_ch, T_i_ct, b, rho, obs, rp));
+    ASSERT_TRUE(inverse_depth_reprojection(host, perturbed(target, k, -eps), T_i_ch, T_i_ct, b, rho, obs, rm));
+    EXPECT_LT(((rp - rm) / (2 * eps) - J.d_target.col(k)).norm(), 1e-7) << "target column " << k;
+  }
+  Eigen::Vector2d rp, rm;
+  ASSERT_TRUE(inverse_depth_reprojection(host, target, T_i_ch, T_i_ct, b, rho + eps, obs, rp));
+  ASSERT_TRUE(inverse_depth_reprojection(host, target, T_i_ch, T_i_ct, b, rho - eps, obs, rm));
+  EXPECT_LT(((rp - rm) / (2 * eps) - J.d_rho).norm(), 1e-7);
+}
+
+TEST(InverseDepthReprojection, JacobiansMatchNumericalDifferentiation) {
+  std::mt19937 rng(11);
+  for (int trial = 0; trial < 20; ++trial) {
+    Eigen::Isometry3d T_i_c = Eigen::Isometry3d::Identity();
+    T_i_c.linear() = random_rotation(rng, 0.2);
+    T_i_c.translation() = Eigen::Vector3d(0.05, -0.02, 0.01);
+    const BodyPose host{random_rotation(rng, 0.5), Eigen::Vector3d(0.1, 0.2, 0.3)};
+    const BodyPose target{host.R_w_i * random_rotation(rng, 0.05), host.p_w + Eigen::Vector3d(0.3, -0.1, 0.05)};
+    check_reprojection_jacobians(host, target, T_i_c, T_i_c, 0.25 + 0.05 * trial);
+  }
+  // rho = 0 (a point at infinity) stays differentiable.
+  const BodyPose host{Eigen::Matrix3d::Identity(), Eigen::Vector3d::Zero()};
+  const BodyPose target{so3_exp(Eigen::Vector3d(0.01, 0.02, 0.0)), Eigen::Vector3d(0.5, 0, 0)};
+  check_reprojection_jacobians(host, target, Eigen::Isometry3d::Identity(), Eigen::Isometry3d::Identity(), 0.0);
+}
+
+TEST(InverseDepthReprojection, StereoAtTheAnchorDependsOnlyOnDepth) {
+  // Same body state, two cameras: the residual is independent of that state, so the two Jacobians
+  // cancel when added (what the smoother does for a stereo observation at the host).
+  std::mt19937 rng(5);
+  Eigen::Isometry3d T_i_c0 = Eigen::Isometry3d::Identity(), T_i_c1 = Eigen::Isometry3d::Identity();
+  T_i_c1.translation() = Eigen::Vector3d(0.0, -0.11, 0.0);
+  const BodyPose x{random_rotation(rng), Eigen::Vector3d(1, 2, 3)};
+  Eigen::Vector2d r;
+  ReprojectionJacobians J;
+  ASSERT_TRUE(inverse_depth_reprojection(x, x, T_i_c0, T_i_c1, Eigen::Vector3d(0.1, 0, 1), 0.2, Eigen::Vector2d(0.12, 0), r, &J));
+  EXPECT_LT((J.d_host + J.d_target).norm(), 1e-12);
+  EXPECT_GT(J.d_rho.norm(), 0.05);  // the 0.11 m baseline makes depth observable
+  check_reprojection_jacobians(x, x, T_i_c0, T_i_c1, 0.2);
+}
+
+WindowState random_state(std::mt19937& rng, int64_t t_ns) {
+  std::normal_distribution<double> n(0.0, 1.0);
+  WindowState x;
+  x.nav.t_ns = t_ns;
+  x.nav.R_w_i = random_rotation(rng);
+  x.nav.p_w = Eigen::Vector3d(n(rng), n(rng), n(rng));
+  x.nav.v_w = Eigen::Vector3d(n(rng), n(rng), n(rng));
+  x.bias.gyro_rps = 0.01 * Eigen::Vector3d(n(rng), n(rng), n(rng));
+  x.bias.accel_mps2 = 0.1 * Eigen::Vector3d(n(rng), n(rng), n(rng));
+  return x;
+}
+
+TEST(WindowState, PlusAndMinusAreInverse) {
+  std::mt19937 rng(2);
+  const WindowState x = random_state(rng, 0);
+  Vector15d d;
+  for (int k = 0; k < kStateDim; ++k) d[k] = 0.1 * (k - 7);
+  WindowState y = x;
+  state_plus(y, d);
+  EXPECT_LT((state_minus(y, x) - d).norm(), 1e-12);
+}
+
+TEST(ImuFactor, JacobiansMatchNumericalDifferentiation) {
+  std::mt19937 rng(9);
+  ImuNoise noise{1.7e-4, 1.9e-5, 2e-3, 3e-3, 200.0};
+  ImuPreintegrator p(noise);
+  ImuBias lin;
+  lin.gyro_rps = Eigen::Vector3d(0.01, -0.02, 0.005);
+  lin.accel_mps2 = Eigen::Vector3d(0.1, 0.05, -0.1);
+  ASSERT_TRUE(p.reset(0, 100'000'000, lin));
+  for (int k = 0; k <= 20; ++k) {
+    ImuMeasurement m;
+    m.t_ns = k * 5'000'000;
+    m.gyro_rps = Eigen::Vector3d(0.3 * std::sin(k * 0.3), 0.2, -0.1 * k * 0.1);
+    m.accel_mps2 = Eigen::Vector3d(0.5, -0.2 * std::cos(k * 0.2), 9.81);
+    p.add(m);
+  }
+  ASSERT_TRUE(p.complete());
+  const WindowState xi = random_state(rng, 0), xj = random_state(rng, 100'000'000);
+  ImuFactorLinearization lin0;
+  const double chi2 = linearize_imu_factor(p, noise, xi, xj, lin0);
+  EXPECT_NEAR(chi2, lin0.residual.dot(lin0.information * lin0.residual), 1e-9 * chi2);
+  const double eps = 1e-6;
+  for (int k = 0; k < kStateDim; ++k) {
+    Vector15d d = Vector15d::Zero();
+    d[k] = eps;
+    ImuFactorLinearization lp, lm;
+    WindowState a = xi, b = xi;
+    state_plus(a, d);
+    state_plus(b, -d);
+    linearize_imu_factor(p, noise, a, xj, lp, false);
+    linearize_imu_factor(p, noise, b, xj, lm, false);
+    EXPECT_LT(((lp.residual - lm.residual) / (2 * eps) - lin0.d_state_i.col(k)).norm(), 1e-5) << "state i column " << k;
+    a = xj;
+    b = xj;
+    state_plus(a, d);
+    state_plus(b, -d);
+    linearize_imu_factor(p, noise, xi, a, lp, false);
+    linearize_imu_factor(p, noise, xi, b, lm, false);
+    EXPECT_LT(((lp.residual - lm.residual) / (2 * eps) - lin0.d_state_j.col(k)).norm(), 1e-5) << "state j column " << k;
+  }
+  // Bias random walk information: 1 / (sigma^2 dt).
+  EXPECT_NEAR(lin0.information(kBg, kBg), 1.0 / (1.9e-5 * 1.9e-5 * 0.1), 1e-3 * lin0.information(kBg, kBg));
+}
+
+TEST(MarginalizationPrior, SchurComplementEqualsMarginalCovariance) {
+  // Information of a random Gaussian over 3 states; marginalising the middle one must leave the
+  // inverse of the covariance's outer blocks.
+  std::mt19937 rng(4);
+  std::normal_distribution<double> n(0.0, 1.0);
+  const int D = 3 * kStateDim;
+  Eigen::MatrixXd M(D, D);
+  for (int i = 0; i < D; ++i) {
+    for (int j = 0; j < D; ++j) M(i, j) = n(rng);
+  }
+  const Eigen::MatrixXd H = M * M.transpose() + Eigen::MatrixXd::Identity(D, D);
+  Eigen::VectorXd b(D);
+  for (int i = 0; i < D; ++i) b[i] = n(rng);
+  std::vector<WindowState> x0{random_state(rng, 0), random_state(rng, 1), random_state(rng, 2)};
+  MarginalizationPrior prior(4);
+  prior.set(3, H, b, x0.data());
+  prior.marginalize_frame(1);
+  ASSERT_EQ(prior.frames(), 2);
+  EXPECT_EQ(prior.linearization_point(1).nav.t_ns, 2);
+
+  const Eigen::MatrixXd P = H.inverse();
+  Eigen::MatrixXd P_kept(2 * kStateDim, 2 * kStateDim);
+  P_kept << P.topLeftCorner(kStateDim, kStateDim), P.topRightCorner(kStateDim, kStateDim),
+      P.bottomLeftCorner(kStateDim, kStateDim), P.bottomRightCorner(kStateDim, kStateDim);
+  Eigen::MatrixXd H_sys = Eigen::MatrixXd::Zero(2 * kStateDim, 2 * kStateDim);
+  Eigen::VectorXd b_sys = Eigen::VectorXd::Zero(2 * kStateDim);
+  Eigen::Ref<Eigen::MatrixXd> Hr = H_sys;
+  Eigen::Ref<Eigen::VectorXd> br = b_sys;
+  std::vector<WindowState> kept{x0[0], x0[2]};
+  EXPECT_NEAR(prior.evaluate(kept.data(), &Hr, &br), 0.0, 1e-12);  // at x0: no energy, gradient b'
+  EXPECT_LT((H_sys.inverse() - P_kept).norm(), 1e-8 * P_kept.norm());
+  // The minimiser of the marginal equals that of the joint: -H^-1 b restricted to the kept blocks.
+  const Eigen::VectorXd joint = -P * b;
+  const Eigen::VectorXd marg = -H_sys.ldlt().solve(b_sys);
+  EXPECT_LT((marg.head(kStateDim) - joint.head(kStateDim)).norm(), 1e-8);
+  EXPECT_LT((marg.tail(kStateDim) - joint.tail(kStateDim)).norm(), 1e-8);
+}
+
+TEST(MarginalizationPrior, EnergyIsQuadraticInTheTangent) {
+  std::mt19937 rng(8);
+  const WindowState x0 = random_state(rng, 0);
+  Matrix15d P = Matrix15d::Identity() * 0.04;
+  MarginalizationPrior prior(2);
+  ASSERT_TRUE(prior.set_from_covariance(x0, P));
+  WindowState x = x0;
+  Vector15d d = Vector15d::Constant(0.1);
+  state_plus(x, d);
+  // 1/2 d^T P^-1 d = 1/2 * 15 * 0.01 / 0.04.
+  EXPECT_NEAR(prior.evaluate(&x), 0.5 * 15 * 0.01 / 0.04, 1e-9);
+  Matrix15d not_pd = Matrix15d::Zero();
+  EXPECT_FALSE(prior.set_from_covariance(x0, not_pd));
+}
+
+}  // namespace
+}  // namespace vio::core

@@ -1,0 +1,42 @@
+#pragma once
+// The raw IMU samples of the last seconds, kept so that an interval can be preintegrated again: when
+// the smoother drops a frame (two intervals merge into one) or the bias estimate has moved too far
+// from an interval's linearisation point for the first-order correction (Forster eq. 44) to hold.
+// A fixed-capacity ring in time order; the oldest samples are overwritten.
+#include <cstddef>
+#include <cstdint>
+#include <vector>
+
+#include "vio/core/imu/imu_bias.hpp"
+#include "vio/core/imu/imu_measurement.hpp"
+#include "vio/core/imu/imu_preintegrator.hpp"
+
+namespace vio::core {
+
+class ImuSampleBuffer {
+ public:
+  explicit ImuSampleBuffer(std::size_t capacity);
+
+  // Samples must come in strictly increasing time; others are refused (false).
+  bool push(const ImuMeasurement& m);
+  void clear() { size_ = 0; }
+  std::size_t size() const { return size_; }
+  bool empty() const { return size_ == 0; }
+  const ImuMeasurement& oldest() const { return at(0); }
+  const ImuMeasurement& newest() const { return at(size_ - 1); }
+
+  // Preintegrates [t0_ns, t1_ns] about bias into out. False when the buffer does not cover the whole
+  // interval (a sample at or before t0 and one at or after t1 are needed).
+  bool preintegrate(int64_t t0_ns, int64_t t1_ns, const ImuBias& bias, ImuPreintegrator& out) const;
+
+ private:
+  const ImuMeasurement& at(std::size_t i) const { return ring_[(head_ + i) % ring_.size()]; }
+  // Index (0 = oldest) of the last sample with t <= t_ns; size_ when there is none.
+  std::size_t last_at_or_before(int64_t t_ns) const;
+
+  std::vector<ImuMeasurement> ring_;
+  std::size_t head_ = 0;
+  std::size_t size_ = 0;
+};
+
+}  // namespace vio::core

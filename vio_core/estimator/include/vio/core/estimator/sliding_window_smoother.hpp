@@ -1,0 +1,164 @@
+#pragma once
+// SlidingWindowSmoother: the tightly coupled fixed-lag visual-inertial smoother (the back end in the
+// sense of VINS-Mono, Qin, Li, Shen, IEEE T-RO 2018, section VI; Basalt, Usenko et al., RA-L 2020).
+//
+// State: the last N frames of the window (window_keyframes keyframes plus the newest frame), each a
+// WindowState (pose, velocity, gyro and accel bias), and the landmarks seen in them, each an inverse
+// depth in its host frame. Cost, minimised by Levenberg-Marquardt on the manifold:
+//   E = sum_k 1/2 |r_imu(x_k-1, x_k)|^2_Omega                     (imu_factor.hpp)
+//     + sum_l sum_obs 1/2 huber(|r_reproj(x_host, x_obs, rho_l)|^2 / sigma^2)   (inverse_depth_reprojection.hpp)
+//     + E_prior(x)                                                 (marginalization_prior.hpp)
+// Each iteration eliminates the inverse depths by the Schur complement (one scalar per landmark, so
+// the reduced camera system over the 15 N frame states is dense and small: 165 x 165 for N = 11),
+// solves it by Cholesky and back-substitutes the depths.
+// Window management after each update (VINS-Mono's two marginalisation strategies): when the window
+// is full and the second-newest frame is not a keyframe, it is dropped (its IMU interval merges into
+// the next one, its observations are discarded); otherwise the oldest frame is marginalised into the
+// prior together with the landmarks it hosts, whose remaining tracks are re-anchored.
+//
+// Real time: every store (frames, landmarks, the dense system, the prior) is sized for the largest
+// window in the constructor; add_imu and add_frame allocate nothing (tests/vio_core/
+// smoother_alloc_test counts). Not thread-safe: one thread feeds it.
+#include <chrono>
+#include <cstdint>
+#include <vector>
+
+#include <Eigen/Core>
+#include <Eigen/Geometry>
+
+#include "vio/core/camera/camera_calibration.hpp"
+#include "vio/core/camera/imu_noise.hpp"
+#include "vio/core/estimator/imu_factor.hpp"
+#include "vio/core/estimator/imu_sample_buffer.hpp"
+#include "vio/core/estimator/inverse_depth_reprojection.hpp"
+#include "vio/core/estimator/landmark.hpp"
+#include "vio/core/estimator/marginalization_prior.hpp"
+#include "vio/core/estimator/smoother_config.hpp"
+#include "vio/core/estimator/window_state.hpp"
+#include "vio/core/frontend/tracked_frame.hpp"
+#include "vio/core/imu/imu_preintegrator.hpp"
+
+namespace vio::core {
+
+inline constexpr int kMaxLandmarks = 512;
+
+enum class FrameRejection {
+  kNone,
+  kNotInitialized,   // initialize() was not called yet
+  kTimeNotIncreasing,
+  kImuNotCovering,   // the IMU buffer does not reach from the last frame to this one
+};
+
+struct SmootherUpdate {
+  int64_t t_ns = 0;                  // frame time on the IMU clock (camera time + td)
+  FrameRejection rejection = FrameRejection::kNone;
+  bool keyframe = false;
+  int iterations = 0;
+  double cost_before = 0.0;
+  double cost_after = 0.0;
+  int active_landmarks = 0;          // landmarks in the optimisation
+  int observed_landmarks = 0;        // active landmarks observed in this frame: the visual support
+  int new_landmarks = 0;             // tracks started in this frame
+  int activated_landmarks = 0;       // triangulated and added to the optimisation in this update
+  int outlier_observations = 0;      // observations removed after the solve
+  bool marginalized_oldest = false;
+  bool dropped_frame = false;
+  bool rebuilt_preintegration = false;  // an interval was preintegrated again (bias moved)
+  double solve_ms = 0.0;
+};
+
+class SlidingWindowSmoother {
+ public:
+  // cam1 may be null (monocular). Throws std::invalid_argument on an unusable configuration.
+  SlidingWindowSmoother(const SmootherConfig& config, const ImuNoise& noise, const CameraCalibration& cam0,
+                        const CameraCalibration* cam1 = nullptr, const Eigen::Vector3d& g_w = standard_gravity_w());
+
+  // IMU samples in strictly increasing time (others are refused: false). Needed before and during
+  // operation: the frames are preintegrated from this buffer.
+  bool add_imu(const ImuMeasurement& m);
+
+  // Starts the window at x0 (at x0.nav.t_ns) with its covariance as the prior (it fixes the gauge:
+  // position and yaw). Discards any earlier window.
+  bool initialize(const WindowState& x0, const Matrix15d& covariance);
+  bool initialized() const { return frames_ > 0; }
+  // Forgets the window and the landmarks (the IMU buffer stays).
+  void reset();
+
+  // Rotation R_i(t0)_i(t1) integrated from the buffered gyro about the newest gyro bias (for the front
+  // end's rotation prior); identity when the buffer does not cover [t0, t1].
+  Eigen::Matrix3d gyro_rotation(int64_t t0_ns, int64_t t1_ns) const;
+
+  // One tracked camera frame (t_ns in camera time). Adds the frame, optimises, manages the window.
+  SmootherUpdate add_frame(const TrackedFrame& frame);
+
+  const WindowState& newest() const { return states_[static_cast<std::size_t>(frames_ - 1)]; }
+  // Marginal covariance of the newest state, from the last update's information matrix.
+  const Matrix15d& newest_covariance() const { return newest_covariance_; }
+  int frames() const { return frames_; }
+  int landmarks() const { return landmark_count_; }
+  const Landmark& landmark(int k) const { return landmarks_[static_cast<std::size_t>(k)]; }
+  const WindowState& state(int k) const { return states_[static_cast<std::size_t>(k)]; }
+  bool is_keyframe(int k) const { return keyframe_[static_cast<std::size_t>(k)]; }
+  const SmootherConfig& config() const { return config_; }
+
+ private:
+  struct LandmarkSchur {
+    double H_ll = 0.0;
+    double b_l = 0.0;
+    uint32_t frame_mask = 0;
+    std::array<Eigen::Matrix<double, 6, 1>, kMaxWindowFrames> g;  // H_{pose_f, rho}
+  };
+  enum class Scope { kAll, kOldestFrame };
+
+  bool append_frame(int64_t t_ns);
+  void refresh_preintegrations(SmootherUpdate& u);
+  void associate(const TrackedFrame& frame, SmootherUpdate& u);
+  bool decide_keyframe(const TrackedFrame& frame) const;
+  void triangulate_inactive(SmootherUpdate& u);
+  bool triangulate(const Landmark& l, double& rho) const;
+  void optimize(SmootherUpdate& u);
+  double linearize(double lambda, Scope scope);
+  double evaluate_cost();
+  double landmark_terms(int l, bool jacobians, double lambda);
+  void remove_outliers(SmootherUpdate& u);
+  void manage_window(SmootherUpdate& u);
+  bool drop_frame(int k);
+  void marginalize_oldest();
+  void remove_frame_from_landmarks(int k);
+  void shift_frames_down(int k);
+  void compact_landmarks();
+  void update_newest_covariance();
+  int find_landmark(uint64_t id) const;
+  BodyPose pose(int k) const;
+  const Eigen::Isometry3d& T_i_c(int camera) const { return camera == 0 ? T_i_c0_ : T_i_c1_; }
+
+  SmootherConfig config_;
+  ImuNoise noise_;           // scaled by imu_noise_scale
+  Eigen::Vector3d g_w_;
+  Eigen::Isometry3d T_i_c0_, T_i_c1_;
+  bool stereo_ = false;
+  int64_t td_ns_ = 0;        // camera -> IMU clock (t_imu = t_cam + td)
+  double fx_ = 1.0, fy_ = 1.0;  // cam0 focal lengths: whitening of normalised residuals into pixels
+  double huber_k_ = 1.0;     // threshold in units of sigma
+
+  ImuSampleBuffer imu_;
+  int frames_ = 0;
+  std::vector<WindowState> states_, states_backup_;
+  std::vector<ImuPreintegrator> preintegrations_;  // [k]: interval (k-1, k]; [0] unused
+  std::vector<uint8_t> keyframe_;
+  MarginalizationPrior prior_;
+
+  std::vector<Landmark> landmarks_;  // sorted by id, [0, landmark_count_) in use
+  int landmark_count_ = 0;
+  std::vector<LandmarkSchur> schur_;
+  std::vector<double> rho_backup_;
+
+  Eigen::MatrixXd H_, A_;
+  Eigen::VectorXd b_, dx_;
+  Eigen::MatrixXd covariance_columns_;
+  ImuFactorLinearization imu_lin_;
+  Matrix15d newest_covariance_ = Matrix15d::Identity();
+  std::chrono::steady_clock::time_point deadline_;
+};
+
+}  // namespace vio::core

@@ -1,0 +1,26 @@
+#pragma once
+// Tuning of the fixed-lag visual-inertial smoother. Defaults are for a 20 Hz camera and a 200 Hz
+// MEMS IMU (EuRoC-like); the window and iteration bounds are those VINS-Mono and Basalt ship with.
+namespace vio::core {
+
+struct SmootherConfig {
+  int window_keyframes = 10;          // keyframes kept in the window (plus the newest frame)
+  int max_iterations = 6;             // Gauss-Newton / LM iterations per update
+  double time_budget_ms = 40.0;       // an update stops iterating once it has used this much
+  double keyframe_parallax_px = 10.0; // mean parallax to the last keyframe that makes a new keyframe
+  int keyframe_min_tracks = 40;       // fewer tracked features than this also makes a keyframe
+  // A frame this long after the last keyframe is a keyframe whatever its parallax, so a parked robot
+  // keeps a window spanning seconds, not minutes (bias random walk stays linearisable).
+  double keyframe_max_interval_s = 1.0;
+  double reprojection_sigma_px = 1.0; // standard deviation of a feature observation
+  double huber_threshold_px = 2.0;    // robust loss: quadratic below, linear above (in pixels)
+  int min_observations = 3;           // frames a track must span before its landmark enters the window
+  // Multiplies the IMU noise densities of the calibration. Datasheet/Allan values are the floor of a
+  // real IMU's noise; vibration and unmodelled effects make the effective noise larger (EuRoC's MAV:
+  // about x7, measured on V1_02 in tests/vio_core/imu_preintegrator_real_data_test).
+  double imu_noise_scale = 1.0;
+  bool estimate_time_offset = false;  // online camera-IMU time offset td (t_imu = t_cam + td)
+  bool estimate_extrinsics = false;   // online refinement of T_i_c
+};
+
+}  // namespace vio::core

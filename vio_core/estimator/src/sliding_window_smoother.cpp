@@ -1,0 +1,666 @@
+#include "vio/core/estimator/sliding_window_smoother.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <stdexcept>
+#include <string>
+
+#include <Eigen/Cholesky>
+
+#include "vio/core/estimator/inverse_depth_reprojection.hpp"
+#include "vio/core/imu/so3.hpp"
+
+namespace vio::core {
+namespace {
+
+using Vector6d = Eigen::Matrix<double, 6, 1>;
+using Matrix26d = Eigen::Matrix<double, 2, 6>;
+using Matrix6d = Eigen::Matrix<double, 6, 6>;
+
+// Keeps Gauss-Newton steps on rho finite for a landmark whose depth the current baseline does not
+// constrain (information in whitened pixels^2 per (1/m)^2; one observation with 5 cm of baseline
+// contributes ~500). Acts as damping: it has no cost term.
+constexpr double kRhoDamping = 1e-3;
+// Depths a landmark may take; outside, it is dropped (too close to be a stable feature, or beyond
+// what the baseline of a window resolves, where it only adds cost).
+constexpr double kMinDepthM = 0.1;
+constexpr double kMaxDepthM = 200.0;
+// A triangulation needs this much angle between the host ray and some other ray.
+constexpr double kMinTriangulationAngleRad = 0.5 * M_PI / 180.0;
+// Observations whose reprojection error exceeds this multiple of the Huber threshold are removed.
+constexpr double kOutlierFactor = 3.0;
+// Bias changes beyond which an interval is preintegrated again instead of corrected to first order
+// (Forster eq. 44 is linear in the bias change; VINS-Mono repropagates at similar thresholds).
+constexpr double kRepreintegrateGyroRps = 2e-3;
+constexpr double kRepreintegrateAccelMps2 = 5e-2;
+
+// Adds the [rot, pos] 6x6 block M into the 15x15 block (a, b) of H.
+void add_pose_block(Eigen::MatrixXd& H, int a, int b, const Matrix6d& M) {
+  const int ra = kStateDim * a, cb = kStateDim * b;
+  H.block<3, 3>(ra + kRot, cb + kRot) += M.block<3, 3>(0, 0);
+  H.block<3, 3>(ra + kRot, cb + kPos) += M.block<3, 3>(0, 3);
+  H.block<3, 3>(ra + kPos, cb + kRot) += M.block<3, 3>(3, 0);
+  H.block<3, 3>(ra + kPos, cb + kPos) += M.block<3, 3>(3, 3);
+}
+
+void add_pose_vector(Eigen::VectorXd& b, int a, const Vector6d& v) {
+  b.segment<3>(kStateDim * a + kRot) += v.head<3>();
+  b.segment<3>(kStateDim * a + kPos) += v.tail<3>();
+}
+
+Vector6d pose_part(const Eigen::VectorXd& x, int a) {
+  Vector6d v;
+  v << x.segment<3>(kStateDim * a + kRot), x.segment<3>(kStateDim * a + kPos);
+  return v;
+}
+
+// Huber on the squared whitened norm s: rho(s) = s below k^2, 2 k sqrt(s) - k^2 above; the IRLS
+// weight is rho'(s) (Triggs et al., "Bundle adjustment - a modern synthesis", 2000, section 3.3).
+double huber_cost(double s, double k) { return s <= k * k ? s : 2.0 * k * std::sqrt(s) - k * k; }
+double huber_weight(double s, double k) { return s <= k * k ? 1.0 : k / std::sqrt(s); }
+
+Eigen::Isometry3d body_to_world(const WindowState& x) {
+  Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
+  T.linear() = x.nav.R_w_i;
+  T.translation() = x.nav.p_w;
+  return T;
+}
+
+}  // namespace
+
+SlidingWindowSmoother::SlidingWindowSmoother(const SmootherConfig& config, const ImuNoise& noise,
+                                             const CameraCalibration& cam0, const CameraCalibration* cam1,
+                                             const Eigen::Vector3d& g_w)
+    : config_(config),
+      noise_(noise),
+      g_w_(g_w),
+      T_i_c0_(cam0.T_i_c),
+      T_i_c1_(cam1 != nullptr ? cam1->T_i_c : cam0.T_i_c),
+      stereo_(cam1 != nullptr),
+      imu_(static_cast<std::size_t>(noise.rate_hz > 0.0 ? 60.0 * noise.rate_hz : 12000.0)),
+      prior_(kMaxWindowFrames) {
+  auto bad = [](const std::string& what) { throw std::invalid_argument("SlidingWindowSmoother: " + what); };
+  if (config.window_keyframes < 2 || config.window_keyframes + 1 > kMaxWindowFrames) {
+    bad("window_keyframes must be in [2, " + std::to_string(kMaxWindowFrames - 1) + "], got " +
+        std::to_string(config.window_keyframes));
+  }
+  if (config.max_iterations < 1) bad("max_iterations must be >= 1");
+  if (!(config.reprojection_sigma_px > 0.0)) bad("reprojection_sigma_px must be > 0");
+  if (!(config.huber_threshold_px > 0.0)) bad("huber_threshold_px must be > 0");
+  if (!(config.imu_noise_scale > 0.0)) bad("imu_noise_scale must be > 0");
+  if (config.min_observations < 2) bad("min_observations must be >= 2");
+  if (!(noise.gyro_noise_density > 0.0 && noise.accel_noise_density > 0.0 && noise.gyro_random_walk > 0.0 &&
+        noise.accel_random_walk > 0.0)) {
+    bad("IMU noise densities and random walks must be > 0");
+  }
+  if (!(cam0.fx_px > 0.0 && cam0.fy_px > 0.0)) bad("cam0 focal lengths must be > 0");
+  noise_.gyro_noise_density *= config.imu_noise_scale;
+  noise_.accel_noise_density *= config.imu_noise_scale;
+  noise_.gyro_random_walk *= config.imu_noise_scale;
+  noise_.accel_random_walk *= config.imu_noise_scale;
+  td_ns_ = static_cast<int64_t>(std::llround(cam0.td_s * 1e9));
+  fx_ = cam0.fx_px / config.reprojection_sigma_px;
+  fy_ = cam0.fy_px / config.reprojection_sigma_px;
+  huber_k_ = config.huber_threshold_px / config.reprojection_sigma_px;
+
+  const auto n = static_cast<std::size_t>(kMaxWindowFrames);
+  states_.resize(n);
+  states_backup_.resize(n);
+  preintegrations_.assign(n, ImuPreintegrator(noise_, g_w_));
+  keyframe_.assign(n, 0);
+  landmarks_.resize(kMaxLandmarks);
+  schur_.resize(kMaxLandmarks);
+  rho_backup_.resize(kMaxLandmarks);
+  const int D = kStateDim * kMaxWindowFrames;
+  H_ = Eigen::MatrixXd::Zero(D, D);
+  A_ = Eigen::MatrixXd::Zero(D, D);
+  b_ = Eigen::VectorXd::Zero(D);
+  dx_ = Eigen::VectorXd::Zero(D);
+  covariance_columns_ = Eigen::MatrixXd::Zero(D, kStateDim);
+}
+
+bool SlidingWindowSmoother::add_imu(const ImuMeasurement& m) {
+  if (!m.gyro_rps.allFinite() || !m.accel_mps2.allFinite()) return false;
+  return imu_.push(m);
+}
+
+bool SlidingWindowSmoother::initialize(const WindowState& x0, const Matrix15d& covariance) {
+  reset();
+  if (!prior_.set_from_covariance(x0, covariance)) return false;
+  states_[0] = x0;
+  keyframe_[0] = 1;
+  frames_ = 1;
+  newest_covariance_ = covariance;
+  return true;
+}
+
+void SlidingWindowSmoother::reset() {
+  frames_ = 0;
+  landmark_count_ = 0;
+  prior_.clear();
+}
+
+Eigen::Matrix3d SlidingWindowSmoother::gyro_rotation(int64_t t0_ns, int64_t t1_ns) const {
+  if (frames_ == 0 || t1_ns <= t0_ns) return Eigen::Matrix3d::Identity();
+  ImuPreintegrator& p = const_cast<ImuPreintegrator&>(preintegrations_[0]);  // [0] is never a factor: scratch
+  if (!imu_.preintegrate(t0_ns, t1_ns, newest().bias, p)) return Eigen::Matrix3d::Identity();
+  return p.delta_R();
+}
+
+int SlidingWindowSmoother::find_landmark(uint64_t id) const {
+  int lo = 0, hi = landmark_count_;
+  while (lo < hi) {
+    const int mid = (lo + hi) / 2;
+    if (landmarks_[static_cast<std::size_t>(mid)].id < id) {
+      lo = mid + 1;
+    } else {
+      hi = mid;
+    }
+  }
+  return lo;  // insertion position; a match when landmarks_[lo].id == id
+}
+
+BodyPose SlidingWindowSmoother::pose(int k) const {
+  const WindowState& x = states_[static_cast<std::size_t>(k)];
+  return {x.nav.R_w_i, x.nav.p_w};
+}
+
+SmootherUpdate SlidingWindowSmoother::add_frame(const TrackedFrame& frame) {
+  SmootherUpdate u;
+  u.t_ns = frame.t_ns + td_ns_;
+  if (frames_ == 0) {
+    u.rejection = FrameRejection::kNotInitialized;
+    return u;
+  }
+  if (u.t_ns <= newest().nav.t_ns) {
+    u.rejection = FrameRejection::kTimeNotIncreasing;
+    return u;
+  }
+  const auto t0 = std::chrono::steady_clock::now();
+  deadline_ = t0 + std::chrono::microseconds(static_cast<int64_t>(config_.time_budget_ms * 1e3));
+  refresh_preintegrations(u);
+  if (!append_frame(u.t_ns)) {
+    u.rejection = FrameRejection::kImuNotCovering;
+    return u;
+  }
+  associate(frame, u);
+  u.keyframe = decide_keyframe(frame);
+  keyframe_[static_cast<std::size_t>(frames_ - 1)] = u.keyframe ? 1 : 0;
+  triangulate_inactive(u);
+  optimize(u);
+  remove_outliers(u);
+  update_newest_covariance();
+  for (int l = 0; l < landmark_count_; ++l) {
+    const Landmark& lm = landmarks_[static_cast<std::size_t>(l)];
+    if (!lm.active) continue;
+    ++u.active_landmarks;
+    for (int o = 0; o < lm.observation_count; ++o) {
+      if (lm.observations[static_cast<std::size_t>(o)].frame == frames_ - 1) {
+        ++u.observed_landmarks;
+        break;
+      }
+    }
+  }
+  manage_window(u);
+  compact_landmarks();
+  u.solve_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+  return u;
+}
+
+void SlidingWindowSmoother::refresh_preintegrations(SmootherUpdate& u) {
+  for (int k = 1; k < frames_; ++k) {
+    const ImuBias& b = states_[static_cast<std::size_t>(k - 1)].bias;
+    ImuPreintegrator& p = preintegrations_[static_cast<std::size_t>(k)];
+    const ImuBias& lin = p.linearization_bias();
+    if ((b.gyro_rps - lin.gyro_rps).norm() < kRepreintegrateGyroRps &&
+        (b.accel_mps2 - lin.accel_mps2).norm() < kRepreintegrateAccelMps2) {
+      continue;
+    }
+    // If the samples have left the buffer the first-order correction has to do.
+    if (imu_.preintegrate(p.t_start_ns(), p.t_end_ns(), b, p)) u.rebuilt_preintegration = true;
+  }
+}
+
+bool SlidingWindowSmoother::append_frame(int64_t t_ns) {
+  if (frames_ >= kMaxWindowFrames) return false;  // manage_window keeps frames_ <= window + 1
+  const auto k = static_cast<std::size_t>(frames_);
+  const WindowState& last = states_[k - 1];
+  ImuPreintegrator& p = preintegrations_[k];
+  if (!imu_.preintegrate(last.nav.t_ns, t_ns, last.bias, p)) return false;
+  states_[k].nav = p.predict(last.nav, last.bias);
+  states_[k].nav.t_ns = t_ns;
+  states_[k].bias = last.bias;
+  keyframe_[k] = 0;
+  ++frames_;
+  return true;
+}
+
+void SlidingWindowSmoother::associate(const TrackedFrame& frame, SmootherUpdate& u) {
+  const int f = frames_ - 1;
+  for (const TrackedFeature& feat : frame.features) {
+    int pos = find_landmark(feat.id);
+    if (pos < landmark_count_ && landmarks_[static_cast<std::size_t>(pos)].id == feat.id) {
+      Landmark& l = landmarks_[static_cast<std::size_t>(pos)];
+      l.add_observation(f, 0, feat.xy);
+      if (stereo_ && feat.right.valid) l.add_observation(f, 1, feat.right.xy);
+      continue;
+    }
+    if (landmark_count_ >= kMaxLandmarks) continue;
+    // Ids are issued in increasing order, so this is an append except for a track that was dropped
+    // as an outlier and seen again.
+    for (int k = landmark_count_; k > pos; --k) {
+      landmarks_[static_cast<std::size_t>(k)] = landmarks_[static_cast<std::size_t>(k - 1)];
+    }
+    ++landmark_count_;
+    Landmark& l = landmarks_[static_cast<std::size_t>(pos)];
+    l.id = feat.id;
+    l.host = f;
+    l.bearing_h = Eigen::Vector3d(feat.xy.x(), feat.xy.y(), 1.0);
+    l.rho = 0.0;
+    l.active = false;
+    l.observation_count = 0;
+    l.add_observation(f, 0, feat.xy);
+    if (stereo_ && feat.right.valid) l.add_observation(f, 1, feat.right.xy);
+    ++u.new_landmarks;
+  }
+}
+
+bool SlidingWindowSmoother::decide_keyframe(const TrackedFrame& frame) const {
+  const int f = frames_ - 1;
+  int last_kf = f - 1;
+  while (last_kf > 0 && keyframe_[static_cast<std::size_t>(last_kf)] == 0) --last_kf;
+  if (f == 1) return true;  // the first camera frame after the initial state
+  const double dt_s =
+      static_cast<double>(states_[static_cast<std::size_t>(f)].nav.t_ns - states_[static_cast<std::size_t>(last_kf)].nav.t_ns) * 1e-9;
+  if (dt_s >= config_.keyframe_max_interval_s) return true;
+  // Parallax to the last keyframe over the tracks both frames saw (VINS-Mono's criterion), in pixels.
+  double parallax_sum = 0.0;
+  int common = 0;
+  int tracked = 0;
+  for (const TrackedFeature& feat : frame.features) {
+    if (feat.track_length > 1) ++tracked;
+    const int pos = find_landmark(feat.id);
+    if (pos >= landmark_count_ || landmarks_[static_cast<std::size_t>(pos)].id != feat.id) continue;
+    const Landmark& l = landmarks_[static_cast<std::size_t>(pos)];
+    for (int o = 0; o < l.observation_count; ++o) {
+      const LandmarkObservation& ob = l.observations[static_cast<std::size_t>(o)];
+      if (ob.frame == last_kf && ob.camera == 0) {
+        const Eigen::Vector2d d = feat.xy - ob.xy;
+        parallax_sum += std::hypot(d.x() * fx_, d.y() * fy_) * config_.reprojection_sigma_px;
+        ++common;
+        break;
+      }
+    }
+  }
+  if (tracked < config_.keyframe_min_tracks) return true;
+  return common > 0 && parallax_sum / common >= config_.keyframe_parallax_px;
+}
+
+bool SlidingWindowSmoother::triangulate(const Landmark& l, double& rho) const {
+  // Depth d along the host bearing b from every other observation m (normalised, in camera c of
+  // frame j): m x (R_cj_ch b d + t_cj_ch) = 0, two linear equations in d per observation, solved in
+  // least squares: d = -sum (A.c) / sum (A.A), A = m x R b, c = m x t.
+  const Eigen::Isometry3d T_w_ch = body_to_world(states_[static_cast<std::size_t>(l.host)]) * T_i_c0_;
+  double num = 0.0, den = 0.0, max_angle = 0.0;
+  const Eigen::Vector3d ray_h = (T_w_ch.linear() * l.bearing_h).normalized();
+  for (int o = 0; o < l.observation_count; ++o) {
+    const LandmarkObservation& ob = l.observations[static_cast<std::size_t>(o)];
+    if (ob.frame == l.host && ob.camera == 0) continue;
+    const Eigen::Isometry3d T_w_cj = body_to_world(states_[static_cast<std::size_t>(ob.frame)]) * T_i_c(ob.camera);
+    const Eigen::Isometry3d T_cj_ch = T_w_cj.inverse() * T_w_ch;
+    const Eigen::Vector3d m(ob.xy.x(), ob.xy.y(), 1.0);
+    const Eigen::Vector3d A = m.cross(T_cj_ch.linear() * l.bearing_h);
+    const Eigen::Vector3d c = m.cross(T_cj_ch.translation());
+    num += A.dot(c);
+    den += A.dot(A);
+    const Eigen::Vector3d ray_j = (T_w_cj.linear() * m).normalized();
+    max_angle = std::max(max_angle, std::acos(std::clamp(ray_h.dot(ray_j), -1.0, 1.0)));
+  }
+  if (den <= 0.0 || max_angle < kMinTriangulationAngleRad) return false;
+  const double d = -num / den;  // depth along b (b has z = 1: d is the host camera's z)
+  if (!(d > kMinDepthM && d < kMaxDepthM)) return false;
+  rho = 1.0 / d;
+  return true;
+}
+
+void SlidingWindowSmoother::triangulate_inactive(SmootherUpdate& u) {
+  for (int k = 0; k < landmark_count_; ++k) {
+    Landmark& l = landmarks_[static_cast<std::size_t>(k)];
+    if (l.active || l.observation_count < config_.min_observations) continue;
+    double rho = 0.0;
+    if (!triangulate(l, rho)) continue;
+    l.rho = rho;
+    l.active = true;
+    ++u.activated_landmarks;
+  }
+}
+
+// Adds landmark l's reprojection terms (whitened, robust) into H_/b_ with its Schur complement, or
+// only its cost when !jacobians. Returns the cost 1/2 sum huber(|r|^2).
+double SlidingWindowSmoother::landmark_terms(int li, bool jacobians, double lambda) {
+  const Landmark& l = landmarks_[static_cast<std::size_t>(li)];
+  LandmarkSchur& s = schur_[static_cast<std::size_t>(li)];
+  s.H_ll = 0.0;
+  s.b_l = 0.0;
+  s.frame_mask = 0;
+  const BodyPose host = pose(l.host);
+  double cost = 0.0;
+  ReprojectionJacobians J;
+  for (int o = 0; o < l.observation_count; ++o) {
+    const LandmarkObservation& ob = l.observations[static_cast<std::size_t>(o)];
+    if (ob.frame == l.host && ob.camera == 0) continue;
+    Eigen::Vector2d r;
+    if (!inverse_depth_reprojection(host, pose(ob.frame), T_i_c0_, T_i_c(ob.camera), l.bearing_h, l.rho, ob.xy, r,
+                                    jacobians ? &J : nullptr)) {
+      continue;  // behind the camera at this estimate: no information from it now
+    }
+    r.x() *= fx_;
+    r.y() *= fy_;
+    const double sq = r.squaredNorm();
+    cost += 0.5 * huber_cost(sq, huber_k_);
+    if (!jacobians) continue;
+    const double w = huber_weight(sq, huber_k_);
+    J.d_host.row(0) *= fx_;
+    J.d_host.row(1) *= fy_;
+    J.d_target.row(0) *= fx_;
+    J.d_target.row(1) *= fy_;
+    J.d_rho.x() *= fx_;
+    J.d_rho.y() *= fy_;
+    const int h = l.host, t = ob.frame;
+    if (h == t) {
+      // Stereo observation at the anchor: one body state, both Jacobians act on it.
+      const Matrix26d Jp = J.d_host + J.d_target;
+      add_pose_block(H_, h, h, w * Jp.transpose() * Jp);
+      add_pose_vector(b_, h, w * Jp.transpose() * r);
+      if ((s.frame_mask & (1u << h)) == 0) s.g[static_cast<std::size_t>(h)].setZero();
+      s.frame_mask |= 1u << h;
+      s.g[static_cast<std::size_t>(h)] += w * Jp.transpose() * J.d_rho;
+    } else {
+      add_pose_block(H_, h, h, w * J.d_host.transpose() * J.d_host);
+      add_pose_block(H_, t, t, w * J.d_target.transpose() * J.d_target);
+      const Matrix6d Hht = w * J.d_host.transpose() * J.d_target;
+      add_pose_block(H_, h, t, Hht);
+      add_pose_block(H_, t, h, Hht.transpose());
+      add_pose_vector(b_, h, w * J.d_host.transpose() * r);
+      add_pose_vector(b_, t, w * J.d_target.transpose() * r);
+      for (const int fr : {h, t}) {
+        if ((s.frame_mask & (1u << fr)) == 0) s.g[static_cast<std::size_t>(fr)].setZero();
+        s.frame_mask |= 1u << fr;
+      }
+      s.g[static_cast<std::size_t>(h)] += w * J.d_host.transpose() * J.d_rho;
+      s.g[static_cast<std::size_t>(t)] += w * J.d_target.transpose() * J.d_rho;
+    }
+    s.H_ll += w * J.d_rho.squaredNorm();
+    s.b_l += w * J.d_rho.dot(r);
+  }
+  if (!jacobians || s.frame_mask == 0) return cost;
+  // Schur complement of the inverse depth: H -= g g^T / H_ll, b -= g b_l / H_ll (LM-damped H_ll).
+  s.H_ll = s.H_ll * (1.0 + lambda) + kRhoDamping;
+  const double inv = 1.0 / s.H_ll;
+  for (int a = 0; a < frames_; ++a) {
+    if ((s.frame_mask & (1u << a)) == 0) continue;
+    const Vector6d& ga = s.g[static_cast<std::size_t>(a)];
+    add_pose_vector(b_, a, -inv * s.b_l * ga);
+    for (int c = 0; c < frames_; ++c) {
+      if ((s.frame_mask & (1u << c)) == 0) continue;
+      add_pose_block(H_, a, c, -inv * ga * s.g[static_cast<std::size_t>(c)].transpose());
+    }
+  }
+  return cost;
+}
+
+double SlidingWindowSmoother::linearize(double lambda, Scope scope) {
+  const int D = kStateDim * frames_;
+  H_.topLeftCorner(D, D).setZero();
+  b_.head(D).setZero();
+  Eigen::Ref<Eigen::MatrixXd> H = H_;
+  Eigen::Ref<Eigen::VectorXd> b = b_;
+  double cost = prior_.evaluate(states_.data(), &H, &b);
+  const int last_imu = scope == Scope::kOldestFrame ? std::min(frames_ - 1, 1) : frames_ - 1;
+  for (int k = 1; k <= last_imu; ++k) {
+    const double chi2 = linearize_imu_factor(preintegrations_[static_cast<std::size_t>(k)], noise_,
+                                             states_[static_cast<std::size_t>(k - 1)], states_[static_cast<std::size_t>(k)], imu_lin_);
+    cost += 0.5 * chi2;
+    const Matrix15d Jti_O = imu_lin_.d_state_i.transpose() * imu_lin_.information;
+    const Matrix15d Jtj_O = imu_lin_.d_state_j.transpose() * imu_lin_.information;
+    const int i0 = kStateDim * (k - 1), j0 = kStateDim * k;
+    H_.block<kStateDim, kStateDim>(i0, i0) += Jti_O * imu_lin_.d_state_i;
+    H_.block<kStateDim, kStateDim>(j0, j0) += Jtj_O * imu_lin_.d_state_j;
+    H_.block<kStateDim, kStateDim>(i0, j0) += Jti_O * imu_lin_.d_state_j;
+    H_.block<kStateDim, kStateDim>(j0, i0) += Jtj_O * imu_lin_.d_state_i;
+    b_.segment<kStateDim>(i0) += Jti_O * imu_lin_.residual;
+    b_.segment<kStateDim>(j0) += Jtj_O * imu_lin_.residual;
+  }
+  for (int l = 0; l < landmark_count_; ++l) {
+    const Landmark& lm = landmarks_[static_cast<std::size_t>(l)];
+    if (!lm.active || (scope == Scope::kOldestFrame && lm.host != 0)) continue;
+    cost += landmark_terms(l, true, lambda);
+  }
+  return cost;
+}
+
+double SlidingWindowSmoother::evaluate_cost() {
+  double cost = prior_.evaluate(states_.data());
+  for (int k = 1; k < frames_; ++k) {
+    cost += 0.5 * linearize_imu_factor(preintegrations_[static_cast<std::size_t>(k)], noise_,
+                                       states_[static_cast<std::size_t>(k - 1)], states_[static_cast<std::size_t>(k)], imu_lin_,
+                                       false);
+  }
+  for (int l = 0; l < landmark_count_; ++l) {
+    if (landmarks_[static_cast<std::size_t>(l)].active) cost += landmark_terms(l, false, 0.0);
+  }
+  return cost;
+}
+
+void SlidingWindowSmoother::optimize(SmootherUpdate& u) {
+  const int D = kStateDim * frames_;
+  double lambda = 1e-4;
+  double cost = linearize(lambda, Scope::kAll);
+  u.cost_before = cost;
+  for (int it = 0; it < config_.max_iterations; ++it) {
+    if (it > 0 && std::chrono::steady_clock::now() > deadline_) break;
+    ++u.iterations;
+    // (H + lambda diag(H)) dx = -b, in place on A_ (no allocation: LLT over a Ref).
+    A_.topLeftCorner(D, D) = H_.topLeftCorner(D, D);
+    for (int i = 0; i < D; ++i) A_(i, i) += lambda * H_(i, i) + 1e-9;
+    Eigen::Ref<Eigen::MatrixXd> A = A_.topLeftCorner(D, D);
+    Eigen::LLT<Eigen::Ref<Eigen::MatrixXd>> llt(A);
+    if (llt.info() != Eigen::Success) {
+      lambda *= 10.0;
+      cost = linearize(lambda, Scope::kAll);
+      continue;
+    }
+    auto dx = dx_.head(D);
+    dx = -b_.head(D);
+    llt.solveInPlace(dx);
+    if (!dx.allFinite()) break;
+    // Back up, step (frames, then depths by back-substitution), evaluate.
+    for (int k = 0; k < frames_; ++k) states_backup_[static_cast<std::size_t>(k)] = states_[static_cast<std::size_t>(k)];
+    for (int l = 0; l < landmark_count_; ++l) {
+      Landmark& lm = landmarks_[static_cast<std::size_t>(l)];
+      rho_backup_[static_cast<std::size_t>(l)] = lm.rho;
+      if (!lm.active) continue;
+      const LandmarkSchur& s = schur_[static_cast<std::size_t>(l)];
+      if (s.frame_mask == 0) continue;
+      double g_dx = 0.0;
+      for (int a = 0; a < frames_; ++a) {
+        if ((s.frame_mask & (1u << a)) != 0) g_dx += s.g[static_cast<std::size_t>(a)].dot(pose_part(dx_, a));
+      }
+      lm.rho += -(s.b_l + g_dx) / s.H_ll;
+    }
+    for (int k = 0; k < frames_; ++k) state_plus(states_[static_cast<std::size_t>(k)], dx_.segment<kStateDim>(kStateDim * k));
+    const double new_cost = evaluate_cost();
+    if (std::isfinite(new_cost) && new_cost < cost) {
+      const double decrease = cost - new_cost;
+      lambda = std::max(lambda / 3.0, 1e-8);
+      cost = linearize(lambda, Scope::kAll);
+      if (decrease < 1e-6 * new_cost || dx.lpNorm<Eigen::Infinity>() < 1e-8) break;
+    } else {
+      for (int k = 0; k < frames_; ++k) states_[static_cast<std::size_t>(k)] = states_backup_[static_cast<std::size_t>(k)];
+      for (int l = 0; l < landmark_count_; ++l) landmarks_[static_cast<std::size_t>(l)].rho = rho_backup_[static_cast<std::size_t>(l)];
+      lambda *= 10.0;
+      if (lambda > 1e6) break;
+      cost = linearize(lambda, Scope::kAll);
+    }
+  }
+  u.cost_after = cost;
+}
+
+void SlidingWindowSmoother::remove_outliers(SmootherUpdate& u) {
+  const double max_sq = (kOutlierFactor * huber_k_) * (kOutlierFactor * huber_k_);
+  for (int li = 0; li < landmark_count_; ++li) {
+    Landmark& l = landmarks_[static_cast<std::size_t>(li)];
+    if (!l.active) continue;
+    if (!(l.rho > 1.0 / kMaxDepthM && l.rho < 1.0 / kMinDepthM)) {
+      l.active = false;  // diverged depth: triangulate again from scratch
+      l.rho = 0.0;
+      continue;
+    }
+    const BodyPose host = pose(l.host);
+    int kept = 0;
+    for (int o = 0; o < l.observation_count; ++o) {
+      const LandmarkObservation ob = l.observations[static_cast<std::size_t>(o)];
+      bool keep = true;
+      if (!(ob.frame == l.host && ob.camera == 0)) {
+        Eigen::Vector2d r;
+        keep = inverse_depth_reprojection(host, pose(ob.frame), T_i_c0_, T_i_c(ob.camera), l.bearing_h, l.rho, ob.xy, r);
+        keep = keep && (r.x() * fx_) * (r.x() * fx_) + (r.y() * fy_) * (r.y() * fy_) <= max_sq;
+      }
+      if (keep) {
+        l.observations[static_cast<std::size_t>(kept++)] = ob;
+      } else {
+        ++u.outlier_observations;
+      }
+    }
+    l.observation_count = kept;
+    if (kept < 2) l.active = false;
+  }
+}
+
+void SlidingWindowSmoother::update_newest_covariance() {
+  const int D = kStateDim * frames_;
+  linearize(0.0, Scope::kAll);
+  A_.topLeftCorner(D, D) = H_.topLeftCorner(D, D);
+  for (int i = 0; i < D; ++i) A_(i, i) += 1e-9;
+  Eigen::Ref<Eigen::MatrixXd> A = A_.topLeftCorner(D, D);
+  Eigen::LLT<Eigen::Ref<Eigen::MatrixXd>> llt(A);
+  if (llt.info() != Eigen::Success) return;  // keep the previous one
+  auto cols = covariance_columns_.topRows(D);
+  cols.setZero();
+  cols.bottomRows<kStateDim>().setIdentity();
+  llt.solveInPlace(cols);
+  newest_covariance_ = cols.bottomRows<kStateDim>();
+  newest_covariance_ = 0.5 * (newest_covariance_ + newest_covariance_.transpose()).eval();
+}
+
+void SlidingWindowSmoother::manage_window(SmootherUpdate& u) {
+  if (frames_ <= config_.window_keyframes) return;
+  const int second_newest = frames_ - 2;
+  if (second_newest > 0 && keyframe_[static_cast<std::size_t>(second_newest)] == 0 && drop_frame(second_newest)) {
+    u.dropped_frame = true;
+    return;
+  }
+  marginalize_oldest();
+  u.marginalized_oldest = true;
+}
+
+bool SlidingWindowSmoother::drop_frame(int k) {
+  // Merge the IMU intervals (k-1, k] and (k, k+1] into one by preintegrating the samples again.
+  ImuPreintegrator& next = preintegrations_[static_cast<std::size_t>(k + 1)];
+  const WindowState& before = states_[static_cast<std::size_t>(k - 1)];
+  const int64_t t1 = next.t_end_ns();
+  if (!imu_.preintegrate(before.nav.t_ns, t1, before.bias, preintegrations_[0])) return false;
+  next = preintegrations_[0];
+  if (k < prior_.frames()) prior_.marginalize_frame(k);
+  remove_frame_from_landmarks(k);
+  shift_frames_down(k);
+  return true;
+}
+
+void SlidingWindowSmoother::marginalize_oldest() {
+  // The part of the cost that touches frame 0: the prior, the IMU factor 0-1 and the landmarks
+  // hosted in frame 0 (with their depths eliminated), linearised at the current estimate; then
+  // frame 0 itself is eliminated by the Schur complement inside the prior.
+  linearize(0.0, Scope::kOldestFrame);
+  prior_.set(frames_, H_, b_, states_.data());
+  prior_.marginalize_frame(0);
+  remove_frame_from_landmarks(0);
+  shift_frames_down(0);
+}
+
+void SlidingWindowSmoother::remove_frame_from_landmarks(int k) {
+  for (int li = 0; li < landmark_count_; ++li) {
+    Landmark& l = landmarks_[static_cast<std::size_t>(li)];
+    // Point in the world before the host may change (active landmarks keep their depth).
+    Eigen::Vector3d p_w = Eigen::Vector3d::Zero();
+    const bool had_depth = l.active && l.rho > 0.0;
+    if (had_depth) p_w = body_to_world(states_[static_cast<std::size_t>(l.host)]) * T_i_c0_ * (l.bearing_h / l.rho);
+    int kept = 0;
+    for (int o = 0; o < l.observation_count; ++o) {
+      LandmarkObservation ob = l.observations[static_cast<std::size_t>(o)];
+      if (ob.frame == k) continue;
+      l.observations[static_cast<std::size_t>(kept++)] = ob;
+    }
+    l.observation_count = kept;
+    if (l.host != k) continue;
+    // Re-anchor in the earliest remaining frame with a camera-0 observation; observations before it
+    // (camera 1 only) are discarded so the host stays the earliest observation.
+    int new_host = -1;
+    Eigen::Vector2d xy = Eigen::Vector2d::Zero();
+    for (int o = 0; o < l.observation_count; ++o) {
+      const LandmarkObservation& ob = l.observations[static_cast<std::size_t>(o)];
+      if (ob.camera == 0 && (new_host < 0 || ob.frame < new_host)) {
+        new_host = ob.frame;
+        xy = ob.xy;
+      }
+    }
+    if (new_host < 0) {
+      l.observation_count = 0;  // removed by compact_landmarks
+      continue;
+    }
+    kept = 0;
+    for (int o = 0; o < l.observation_count; ++o) {
+      const LandmarkObservation ob = l.observations[static_cast<std::size_t>(o)];
+      if (ob.frame >= new_host) l.observations[static_cast<std::size_t>(kept++)] = ob;
+    }
+    l.observation_count = kept;
+    l.host = new_host;
+    l.bearing_h = Eigen::Vector3d(xy.x(), xy.y(), 1.0);
+    if (had_depth) {
+      const Eigen::Vector3d p_c = (body_to_world(states_[static_cast<std::size_t>(new_host)]) * T_i_c0_).inverse() * p_w;
+      l.active = p_c.z() > kMinDepthM && p_c.z() < kMaxDepthM;
+      l.rho = l.active ? 1.0 / p_c.z() : 0.0;
+    }
+  }
+}
+
+void SlidingWindowSmoother::shift_frames_down(int k) {
+  for (int f = k; f + 1 < frames_; ++f) {
+    const auto d = static_cast<std::size_t>(f), s = static_cast<std::size_t>(f + 1);
+    states_[d] = states_[s];
+    preintegrations_[d] = preintegrations_[s];
+    keyframe_[d] = keyframe_[s];
+  }
+  --frames_;
+  for (int li = 0; li < landmark_count_; ++li) {
+    Landmark& l = landmarks_[static_cast<std::size_t>(li)];
+    if (l.host > k) --l.host;
+    for (int o = 0; o < l.observation_count; ++o) {
+      LandmarkObservation& ob = l.observations[static_cast<std::size_t>(o)];
+      if (ob.frame > k) --ob.frame;
+    }
+  }
+}
+
+void SlidingWindowSmoother::compact_landmarks() {
+  int kept = 0;
+  for (int li = 0; li < landmark_count_; ++li) {
+    const Landmark& l = landmarks_[static_cast<std::size_t>(li)];
+    if (l.observation_count == 0) continue;
+    if (kept != li) landmarks_[static_cast<std::size_t>(kept)] = l;
+    ++kept;
+  }
+  landmark_count_ = kept;
+}
+
+}  // namespace vio::core
