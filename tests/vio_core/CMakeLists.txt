@@ -46,3 +46,5 @@ endif()
 vio_add_test(frontend_ransac_test LABELS unit SOURCES frontend_ransac_test.cpp LIBS vio::core_frontend)
 # vio_core/estimator: residual Jacobians, marginalisation, the smoother on a synthetic scenario.
 vio_add_test(estimator_factors_test LABELS unit SOURCES estimator_factors_test.cpp LIBS vio::core_estimator)
+vio_add_test(smoother_scenario_test LABELS unit SOURCES smoother_scenario_test.cpp LIBS vio::core_estimator
+  TIMEOUT 120)

@@ -1,0 +1,142 @@
+// The smoother on the synthetic scenario of estimator_scenario.hpp: it must stay close to the truth
+// where IMU dead reckoning from the same start drifts away, in mono and stereo, with a bounded window.
+#include <cstdio>
+
+#include <gtest/gtest.h>
+
+#include "estimator_scenario.hpp"
+#include "vio/core/estimator/sliding_window_smoother.hpp"
+#include "vio/core/imu/imu_propagator.hpp"
+
+namespace vio::core {
+namespace {
+
+struct RunResult {
+  double final_position_error_m = 0.0;
+  double max_position_error_m = 0.0;
+  double final_rotation_error_deg = 0.0;
+  double final_velocity_error_mps = 0.0;
+  double dead_reckoning_error_m = 0.0;
+  int max_frames = 0;
+  int min_observed = 1 << 30;
+  int marginalized = 0;
+  int dropped = 0;
+  double mean_solve_ms = 0.0;
+  Eigen::Vector3d final_gyro_bias = Eigen::Vector3d::Zero();
+  Eigen::Vector3d final_accel_bias = Eigen::Vector3d::Zero();
+  double nees_position = 0.0;  // of the final state
+};
+
+RunResult run(test::ScenarioOptions o, double duration_s, SmootherConfig cfg = {}) {
+  test::Scenario sc(o);
+  SlidingWindowSmoother sm(cfg, sc.noise(), sc.cam0(), o.stereo ? &sc.cam1() : nullptr);
+  const int64_t dt_imu = 5'000'000, dt_cam = 50'000'000;
+  const int64_t t0 = 1'000'000'000;
+  WindowState x0 = sc.truth(t0);
+  x0.bias = ImuBias{};  // unknown biases: the estimator has to find them
+  // IMU-only dead reckoning from the same start, for comparison.
+  NavState dr = x0.nav;
+  ImuMeasurement prev;
+  bool have_prev = false;
+  RunResult r;
+  double solve_ms = 0.0;
+  int updates = 0;
+  for (int64_t t = t0 - 200'000'000; t <= t0 + static_cast<int64_t>(duration_s * 1e9); t += dt_imu) {
+    const ImuMeasurement m = sc.imu(t);
+    EXPECT_TRUE(sm.add_imu(m));
+    if (t >= t0 && have_prev && t > t0) {
+      // Euler step with the (unknown-to-it) zero bias, as the publisher would without vision.
+      const double dt = 1e-9 * static_cast<double>(t - prev.t_ns);
+      const Eigen::Vector3d a_w = dr.R_w_i * prev.accel_mps2 + standard_gravity_w();
+      dr.p_w += dr.v_w * dt + 0.5 * a_w * dt * dt;
+      dr.v_w += a_w * dt;
+      dr.R_w_i = so3_normalized(dr.R_w_i * so3_exp(prev.gyro_rps * dt));
+    }
+    prev = m;
+    have_prev = true;
+    if (t == t0) {
+      EXPECT_TRUE(sm.initialize(x0, test::scenario_initial_covariance()));
+    }
+    if (t > t0 && (t - t0) % dt_cam == 0) {
+      const SmootherUpdate u = sm.add_frame(sc.frame(t));
+      EXPECT_EQ(u.rejection, FrameRejection::kNone);
+      solve_ms += u.solve_ms;
+      ++updates;
+      r.max_frames = std::max(r.max_frames, sm.frames());
+      if (t - t0 > 2'000'000'000) r.min_observed = std::min(r.min_observed, u.observed_landmarks);
+      r.marginalized += u.marginalized_oldest ? 1 : 0;
+      r.dropped += u.dropped_frame ? 1 : 0;
+      const WindowState truth = sc.truth(t);
+      r.max_position_error_m = std::max(r.max_position_error_m, (sm.newest().nav.p_w - truth.nav.p_w).norm());
+    }
+  }
+  const WindowState& est = sm.newest();
+  const WindowState truth = sc.truth(est.nav.t_ns);
+  const Eigen::Vector3d dp = est.nav.p_w - truth.nav.p_w;
+  r.final_position_error_m = dp.norm();
+  r.final_rotation_error_deg = so3_log(truth.nav.R_w_i.transpose() * est.nav.R_w_i).norm() * 180.0 / M_PI;
+  r.final_velocity_error_mps = (est.nav.v_w - truth.nav.v_w).norm();
+  r.dead_reckoning_error_m = (dr.p_w - sc.truth(prev.t_ns).nav.p_w).norm();
+  r.mean_solve_ms = solve_ms / std::max(updates, 1);
+  r.final_gyro_bias = est.bias.gyro_rps;
+  r.final_accel_bias = est.bias.accel_mps2;
+  r.nees_position = dp.dot(sm.newest_covariance().block<3, 3>(kPos, kPos).inverse() * dp);
+  std::printf("final |dp| %.3f m (max %.3f), |dR| %.3f deg, |dv| %.3f m/s; dead reckoning %.2f m; frames <= %d, "
+              "observed >= %d, marginalised %d, dropped %d, %.2f ms/update, bg (%.4f %.4f %.4f), ba (%.3f %.3f %.3f), "
+              "position NEES %.2f\n",
+              r.final_position_error_m, r.max_position_error_m, r.final_rotation_error_deg, r.final_velocity_error_mps,
+              r.dead_reckoning_error_m, r.max_frames, r.min_observed, r.marginalized, r.dropped, r.mean_solve_ms,
+              r.final_gyro_bias.x(), r.final_gyro_bias.y(), r.final_gyro_bias.z(), r.final_accel_bias.x(),
+              r.final_accel_bias.y(), r.final_accel_bias.z(), r.nees_position);
+  return r;
+}
+
+TEST(SlidingWindowSmoother, MonocularStaysOnTheTrajectory) {
+  test::ScenarioOptions o;
+  const RunResult r = run(o, 15.0);
+  EXPECT_LT(r.final_position_error_m, 0.30);
+  EXPECT_LT(r.final_rotation_error_deg, 1.0);
+  EXPECT_LT(r.final_velocity_error_mps, 0.1);
+  EXPECT_GT(r.dead_reckoning_error_m, 5.0 * r.final_position_error_m);  // vision is what keeps it there
+  EXPECT_LE(r.max_frames, SmootherConfig{}.window_keyframes + 1);
+  EXPECT_GT(r.marginalized, 10);
+  EXPECT_GT(r.min_observed, 20);
+  // The gyro bias is observable from vision + IMU within 15 s.
+  EXPECT_LT((r.final_gyro_bias - o.gyro_bias).norm(), 1e-3);
+}
+
+TEST(SlidingWindowSmoother, StereoStaysOnTheTrajectory) {
+  test::ScenarioOptions o;
+  o.stereo = true;
+  const RunResult r = run(o, 15.0);
+  EXPECT_LT(r.final_position_error_m, 0.20);
+  EXPECT_LT(r.final_rotation_error_deg, 1.0);
+  EXPECT_LT(r.final_velocity_error_mps, 0.1);
+  EXPECT_LT((r.final_gyro_bias - o.gyro_bias).norm(), 1e-3);
+}
+
+TEST(SlidingWindowSmoother, RefusesFramesItCannotUse) {
+  test::Scenario sc;
+  SlidingWindowSmoother sm(SmootherConfig{}, sc.noise(), sc.cam0());
+  TrackedFrame f = sc.frame(1'000'000'000);
+  EXPECT_EQ(sm.add_frame(f).rejection, FrameRejection::kNotInitialized);
+  for (int64_t t = 0; t <= 1'000'000'000; t += 5'000'000) sm.add_imu(sc.imu(t));
+  ASSERT_TRUE(sm.initialize(sc.truth(1'000'000'000), test::scenario_initial_covariance()));
+  EXPECT_EQ(sm.add_frame(f).rejection, FrameRejection::kTimeNotIncreasing);
+  f.t_ns = 1'100'000'000;  // beyond the IMU
+  EXPECT_EQ(sm.add_frame(f).rejection, FrameRejection::kImuNotCovering);
+  EXPECT_EQ(sm.frames(), 1);
+}
+
+TEST(SlidingWindowSmoother, RejectsAnUnusableConfiguration) {
+  test::Scenario sc;
+  SmootherConfig c;
+  c.window_keyframes = kMaxWindowFrames;
+  EXPECT_THROW(SlidingWindowSmoother(c, sc.noise(), sc.cam0()), std::invalid_argument);
+  c = SmootherConfig{};
+  c.reprojection_sigma_px = 0.0;
+  EXPECT_THROW(SlidingWindowSmoother(c, sc.noise(), sc.cam0()), std::invalid_argument);
+}
+
+}  // namespace
+}  // namespace vio::core
