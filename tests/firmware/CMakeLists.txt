@@ -76,3 +76,8 @@ set_tests_properties(can_log2asc_accepts_log PROPERTIES LABELS unit TIMEOUT 60 F
 
 vio_add_test(pose_publisher_test LABELS unit SOURCES pose_publisher_test.cpp
   LIBS vio::firmware_publisher vio::drivers_fake vio::rt_alloc_guard)
+
+# The visual-inertial estimator end to end on a vio-sim corridor, against the IMU-only stage.
+vio_add_test(vi_estimator_replay_test LABELS unit SOURCES vi_estimator_replay_test.cpp
+  LIBS vio::firmware_pipeline vio::firmware_estimator vio::firmware_publisher vio::firmware_config
+       vio::drivers_replay vio::core_trajectory vio::tools_sim TIMEOUT 300)

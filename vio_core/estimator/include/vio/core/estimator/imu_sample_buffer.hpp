@@ -29,6 +29,15 @@ class ImuSampleBuffer {
   // interval (a sample at or before t0 and one at or after t1 are needed).
   bool preintegrate(int64_t t0_ns, int64_t t1_ns, const ImuBias& bias, ImuPreintegrator& out) const;
 
+  // Calls f(sample) for every sample from the last one at or before t_ns (or the oldest, when all
+  // are later) to the newest, in time order.
+  template <class F>
+  void visit_from(int64_t t_ns, F&& f) const {
+    std::size_t k = last_at_or_before(t_ns);
+    if (k == size_) k = 0;
+    for (; k < size_; ++k) f(at(k));
+  }
+
  private:
   const ImuMeasurement& at(std::size_t i) const { return ring_[(head_ + i) % ring_.size()]; }
   // Index (0 = oldest) of the last sample with t <= t_ns; size_ when there is none.

@@ -100,6 +100,9 @@ class SlidingWindowSmoother {
   const WindowState& state(int k) const { return states_[static_cast<std::size_t>(k)]; }
   bool is_keyframe(int k) const { return keyframe_[static_cast<std::size_t>(k)]; }
   const SmootherConfig& config() const { return config_; }
+  const ImuSampleBuffer& imu_buffer() const { return imu_; }
+  // The IMU noise the factors use (the calibration's, times imu_noise_scale).
+  const ImuNoise& effective_noise() const { return noise_; }
 
  private:
   struct LandmarkSchur {

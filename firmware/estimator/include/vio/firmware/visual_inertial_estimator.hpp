@@ -1,0 +1,108 @@
+#pragma once
+// VisualInertialEstimator: the estimator stage of the pipeline with vision. On the estimator thread it
+//   1. starts from stillness (StaticInitializer: gravity direction, gyro bias; robots start parked),
+//   2. runs the front end on each frame (gyro-predicted KLT, detection, RANSAC) and feeds the tracks
+//      to the fixed-lag smoother, which it publishes (status tracking while enough landmarks are
+//      observed, inertial_only otherwise),
+//   3. when frames stop coming, dead-reckons the last smoothed state with the IMU and publishes that
+//      as inertial_only (the publisher's pose never stops, and never claims vision it does not have),
+//   4. when the smoother diverges (non-finite state, speed or biases beyond physical bounds) or
+//      cannot continue (the IMU gap is longer than its buffer), restarts it from the last good state
+//      with widened uncertainty, keeping the output frame continuous, and counts the reset.
+// Front end and smoother allocate up front; OpenCV's calls inside the front end still allocate
+// (measured in tests/vio_core/frontend_alloc_test), the smoother does not.
+#include <atomic>
+#include <cstdint>
+#include <memory>
+#include <optional>
+
+#include "vio/core/camera/camera_calibration.hpp"
+#include "vio/core/camera/imu_noise.hpp"
+#include "vio/core/estimator/sliding_window_smoother.hpp"
+#include "vio/core/estimator/smoother_config.hpp"
+#include "vio/core/frontend/front_end.hpp"
+#include "vio/core/frontend/front_end_config.hpp"
+#include "vio/core/imu/imu_propagator.hpp"
+#include "vio/core/imu/static_initializer.hpp"
+#include "vio/firmware/sample_sink.hpp"
+#include "vio/firmware/state_snapshot.hpp"
+#include "vio/rt/latest_value.hpp"
+
+namespace vio::firmware {
+
+struct VisualInertialEstimatorConfig {
+  core::FrontEndConfig front_end;
+  core::SmootherConfig smoother;
+  core::StaticInitializerConfig static_init;
+  // Observed landmarks below which a frame's state is published as inertial_only, not tracking.
+  int min_tracking_landmarks = 15;
+  // Without a frame for this long, the estimator dead-reckons and publishes inertial_only.
+  double vision_timeout_s = 0.5;
+  // Physical bounds beyond which the smoother's state is declared diverged.
+  double max_speed_mps = 30.0;
+  double max_gyro_bias_rps = 0.5;
+  double max_accel_bias_mps2 = 2.0;
+};
+
+struct VisualInertialEstimatorCounters {
+  std::uint64_t frames_seen = 0;
+  std::uint64_t frames_used = 0;          // went through the smoother
+  std::uint64_t frames_rejected = 0;      // bad format/size, before initialisation, IMU gap, ...
+  std::uint64_t keyframes = 0;
+  std::uint64_t resets = 0;
+  std::uint64_t inertial_only_published = 0;
+};
+
+class VisualInertialEstimator final : public SampleSink {
+ public:
+  // cam1 is accepted for the calibration's sake but frames are monocular (the pipeline has one
+  // camera stream). Throws std::invalid_argument on unusable calibration or configuration.
+  VisualInertialEstimator(const VisualInertialEstimatorConfig& config, const core::ImuNoise& noise,
+                          const core::CameraCalibration& cam0, rt::LatestValue<StateSnapshot>& out);
+  ~VisualInertialEstimator() override;
+
+  void on_imu(const hal::ImuSample& sample) noexcept override;
+  void on_frame(const hal::Frame& frame) noexcept override;
+
+  // Any thread.
+  double init_time_s() const noexcept;
+  std::uint8_t reset_count() const noexcept { return reset_count_.load(std::memory_order_relaxed); }
+  VisualInertialEstimatorCounters counters() const noexcept;
+  // Estimator thread only (tests, diagnostics).
+  const core::SlidingWindowSmoother& smoother() const { return smoother_; }
+  const core::SmootherUpdate& last_update() const { return last_update_; }
+
+ private:
+  void start_smoother(const core::WindowState& x0, const core::Matrix15d& covariance);
+  void restart_from(const core::WindowState& x, bool count_reset);
+  bool diverged(const core::WindowState& x) const;
+  void publish(const core::NavState& nav, const core::ImuBias& bias, const core::Matrix15d& cov, EstimatorStatus status,
+               std::uint32_t tracked, std::uint32_t inliers);
+
+  VisualInertialEstimatorConfig config_;
+  core::ImuNoise noise_;
+  core::CameraCalibration cam0_;
+  rt::LatestValue<StateSnapshot>& out_;
+  core::StaticInitializer initializer_;
+  core::FrontEnd front_end_;
+  core::SlidingWindowSmoother smoother_;
+  core::ImuPropagator dead_reckoning_;
+  core::TrackedFrame tracked_;
+  core::SmootherUpdate last_update_;
+  core::WindowState last_good_;  // newest state that passed the divergence check
+
+  bool started_ = false;           // the smoother has a window
+  bool dead_reckoning_active_ = false;
+  std::int64_t t_last_frame_state_ns_ = 0;  // IMU-clock time of the last smoothed frame
+  std::int64_t t_prev_frame_imu_ns_ = 0;    // for the front end's gyro prior
+  bool have_prev_frame_ = false;
+  std::int64_t t_last_imu_ns_ = 0;
+  int dead_reckoning_publish_phase_ = 0;
+
+  std::atomic<std::int64_t> init_time_ns_{-1};
+  std::atomic<std::uint8_t> reset_count_{0};
+  std::atomic<std::uint64_t> frames_seen_{0}, frames_used_{0}, frames_rejected_{0}, keyframes_{0}, resets_{0},
+      inertial_only_published_{0};
+};
+
+}  // namespace vio::firmware

@@ -1,0 +1,196 @@
+#include "vio/firmware/visual_inertial_estimator.hpp"
+
+#include <cmath>
+#include <exception>
+
+#include <Eigen/Geometry>
+#include <opencv2/core.hpp>
+
+#include "vio/firmware/inertial_only_estimator.hpp"  // make_snapshot
+
+namespace vio::firmware {
+namespace {
+
+// The static start fixes yaw = 0 and the origin by convention; as the smoother's prior that
+// convention is the gauge, so it is tight (the published covariance then says "yaw relative to the
+// start", which is what it is).
+core::StaticInitializerConfig with_gauge(core::StaticInitializerConfig c) {
+  c.yaw_sigma_rad = 1e-3;
+  return c;
+}
+
+core::ImuMeasurement to_measurement(const hal::ImuSample& s) {
+  core::ImuMeasurement m;
+  m.t_ns = s.t_ns;
+  m.gyro_rps = Eigen::Vector3d(s.gyro_rps[0], s.gyro_rps[1], s.gyro_rps[2]);
+  m.accel_mps2 = Eigen::Vector3d(s.accel_mps2[0], s.accel_mps2[1], s.accel_mps2[2]);
+  return m;
+}
+
+// Publish every this many IMU samples while dead-reckoning (the publisher propagates in between).
+constexpr int kDeadReckoningPublishEvery = 4;
+
+}  // namespace
+
+VisualInertialEstimator::VisualInertialEstimator(const VisualInertialEstimatorConfig& config, const core::ImuNoise& noise,
+                                                 const core::CameraCalibration& cam0, rt::LatestValue<StateSnapshot>& out)
+    : config_(config),
+      noise_(noise),
+      cam0_(cam0),
+      out_(out),
+      initializer_(with_gauge(config.static_init), noise),
+      front_end_(config.front_end, cam0),
+      smoother_(config.smoother, noise, cam0),
+      dead_reckoning_(smoother_.effective_noise()) {
+  tracked_.features.reserve(2 * config.front_end.detector.max_features + 16);
+}
+
+VisualInertialEstimator::~VisualInertialEstimator() = default;
+
+void VisualInertialEstimator::publish(const core::NavState& nav, const core::ImuBias& bias, const core::Matrix15d& cov,
+                                      EstimatorStatus status, std::uint32_t tracked, std::uint32_t inliers) {
+  StateSnapshot s = make_snapshot(nav, bias, cov, status);
+  s.reset_counter = reset_count_.load(std::memory_order_relaxed);
+  s.tracked_features = tracked;
+  s.inliers = inliers;
+  out_.publish(s);
+}
+
+void VisualInertialEstimator::start_smoother(const core::WindowState& x0, const core::Matrix15d& covariance) {
+  started_ = smoother_.initialize(x0, covariance);
+  dead_reckoning_active_ = false;
+  t_last_frame_state_ns_ = x0.nav.t_ns;
+  last_good_ = x0;
+}
+
+void VisualInertialEstimator::restart_from(const core::WindowState& x, bool count_reset) {
+  // Position and yaw tight around the current values (the gauge, and a continuous output frame);
+  // everything else as uncertain as after a start from rest.
+  core::Matrix15d P = core::Matrix15d::Zero();
+  for (int k = 0; k < 3; ++k) {
+    P(core::kRot + k, core::kRot + k) = 0.05 * 0.05;
+    P(core::kVel + k, core::kVel + k) = 0.5 * 0.5;
+    P(core::kPos + k, core::kPos + k) = 1e-6;
+    P(core::kBg + k, core::kBg + k) = 0.01 * 0.01;
+    P(core::kBa + k, core::kBa + k) = 0.2 * 0.2;
+  }
+  // Yaw: the body-frame rotation error along the world's vertical.
+  const Eigen::Vector3d up_i = x.nav.R_w_i.transpose() * Eigen::Vector3d::UnitZ();
+  P.block<3, 3>(core::kRot, core::kRot) -= (0.05 * 0.05 - 1e-6) * up_i * up_i.transpose();
+  start_smoother(x, P);
+  if (count_reset) {
+    reset_count_.fetch_add(1, std::memory_order_relaxed);
+    resets_.fetch_add(1, std::memory_order_relaxed);
+  }
+}
+
+bool VisualInertialEstimator::diverged(const core::WindowState& x) const {
+  if (!x.nav.p_w.allFinite() || !x.nav.v_w.allFinite() || !x.nav.R_w_i.allFinite() || !x.bias.gyro_rps.allFinite() ||
+      !x.bias.accel_mps2.allFinite()) {
+    return true;
+  }
+  return x.nav.v_w.norm() > config_.max_speed_mps || x.bias.gyro_rps.norm() > config_.max_gyro_bias_rps ||
+         x.bias.accel_mps2.norm() > config_.max_accel_bias_mps2;
+}
+
+void VisualInertialEstimator::on_imu(const hal::ImuSample& sample) noexcept {
+  const core::ImuMeasurement m = to_measurement(sample);
+  if (!smoother_.add_imu(m)) return;  // not after the previous sample, or not finite
+  t_last_imu_ns_ = m.t_ns;
+  if (!started_) {
+    if (initializer_.add(m) != core::StaticInitStatus::kInitialized) return;
+    const core::StaticInitialization& r = initializer_.result();
+    start_smoother(core::WindowState{r.state, r.bias}, r.covariance);
+    init_time_ns_.store(r.time_to_initialize_ns, std::memory_order_relaxed);
+    publish(r.state, r.bias, r.covariance, EstimatorStatus::inertial_only, 0, 0);
+    return;
+  }
+  if (!dead_reckoning_active_) {
+    if (static_cast<double>(m.t_ns - t_last_frame_state_ns_) * 1e-9 <= config_.vision_timeout_s) return;
+    // Vision has gone quiet: carry the last smoothed state forward with the IMU from its own time.
+    dead_reckoning_.reset(last_good_.nav, last_good_.bias, smoother_.newest_covariance());
+    smoother_.imu_buffer().visit_from(last_good_.nav.t_ns, [this](const core::ImuMeasurement& s) { dead_reckoning_.add(s); });
+    dead_reckoning_active_ = true;
+    dead_reckoning_publish_phase_ = 0;
+  } else {
+    dead_reckoning_.add(m);
+  }
+  if (dead_reckoning_publish_phase_++ % kDeadReckoningPublishEvery == 0) {
+    publish(dead_reckoning_.state(), dead_reckoning_.bias(), dead_reckoning_.covariance(), EstimatorStatus::inertial_only,
+            0, 0);
+    inertial_only_published_.fetch_add(1, std::memory_order_relaxed);
+  }
+}
+
+void VisualInertialEstimator::on_frame(const hal::Frame& frame) noexcept {
+  frames_seen_.fetch_add(1, std::memory_order_relaxed);
+  if (!started_ || frame.info.format != hal::PixelFormat::grey8 || frame.data == nullptr ||
+      frame.size_bytes < static_cast<std::size_t>(frame.info.stride_bytes) * frame.info.height) {
+    frames_rejected_.fetch_add(1, std::memory_order_relaxed);
+    return;
+  }
+  // A header over the driver's buffer: no copy. The front end only reads it.
+  const cv::Mat img(static_cast<int>(frame.info.height), static_cast<int>(frame.info.width), CV_8UC1,
+                    const_cast<std::uint8_t*>(frame.data), frame.info.stride_bytes);
+  const std::int64_t t_imu = frame.info.t_ns + static_cast<std::int64_t>(std::llround(cam0_.td_s * 1e9));
+  Eigen::Matrix3d R_c1_c0 = Eigen::Matrix3d::Identity();
+  if (have_prev_frame_) {
+    const Eigen::Matrix3d R_i0_i1 = smoother_.gyro_rotation(t_prev_frame_imu_ns_, t_imu);
+    const Eigen::Matrix3d R_i_c = cam0_.T_i_c.linear();
+    R_c1_c0 = R_i_c.transpose() * R_i0_i1.transpose() * R_i_c;
+  }
+  try {
+    front_end_.process(frame.info.t_ns, img, nullptr, R_c1_c0, tracked_);
+  } catch (const std::exception&) {
+    frames_rejected_.fetch_add(1, std::memory_order_relaxed);  // wrong size or time going backwards
+    return;
+  }
+  have_prev_frame_ = true;
+  t_prev_frame_imu_ns_ = t_imu;
+
+  core::SmootherUpdate u = smoother_.add_frame(tracked_);
+  if (u.rejection == core::FrameRejection::kImuNotCovering && dead_reckoning_active_) {
+    // The gap outgrew what the smoother can bridge: restart it where dead reckoning has got to.
+    restart_from(core::WindowState{dead_reckoning_.state(), dead_reckoning_.bias()}, true);
+    u = smoother_.add_frame(tracked_);
+  }
+  last_update_ = u;
+  if (u.rejection != core::FrameRejection::kNone) {
+    frames_rejected_.fetch_add(1, std::memory_order_relaxed);
+    return;
+  }
+  frames_used_.fetch_add(1, std::memory_order_relaxed);
+  if (u.keyframe) keyframes_.fetch_add(1, std::memory_order_relaxed);
+  const core::WindowState& x = smoother_.newest();
+  if (diverged(x)) {
+    restart_from(last_good_, true);
+    publish(last_good_.nav, last_good_.bias, smoother_.newest_covariance(), EstimatorStatus::lost,
+            static_cast<std::uint32_t>(tracked_.features.size()), 0);
+    return;
+  }
+  last_good_ = x;
+  dead_reckoning_active_ = false;
+  t_last_frame_state_ns_ = x.nav.t_ns;
+  const EstimatorStatus status =
+      u.observed_landmarks >= config_.min_tracking_landmarks ? EstimatorStatus::tracking : EstimatorStatus::inertial_only;
+  publish(x.nav, x.bias, smoother_.newest_covariance(), status, static_cast<std::uint32_t>(tracked_.features.size()),
+          static_cast<std::uint32_t>(u.observed_landmarks));
+}
+
+double VisualInertialEstimator::init_time_s() const noexcept {
+  const std::int64_t t = init_time_ns_.load(std::memory_order_relaxed);
+  return t < 0 ? -1.0 : static_cast<double>(t) * 1e-9;
+}
+
+VisualInertialEstimatorCounters VisualInertialEstimator::counters() const noexcept {
+  VisualInertialEstimatorCounters c;
+  c.frames_seen = frames_seen_.load(std::memory_order_relaxed);
+  c.frames_used = frames_used_.load(std::memory_order_relaxed);
+  c.frames_rejected = frames_rejected_.load(std::memory_order_relaxed);
+  c.keyframes = keyframes_.load(std::memory_order_relaxed);
+  c.resets = resets_.load(std::memory_order_relaxed);
+  c.inertial_only_published = inertial_only_published_.load(std::memory_order_relaxed);
+  return c;
+}
+
+}  // namespace vio::firmware
