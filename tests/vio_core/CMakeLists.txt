@@ -48,3 +48,6 @@ vio_add_test(frontend_ransac_test LABELS unit SOURCES frontend_ransac_test.cpp L
 vio_add_test(estimator_factors_test LABELS unit SOURCES estimator_factors_test.cpp LIBS vio::core_estimator)
 vio_add_test(smoother_scenario_test LABELS unit SOURCES smoother_scenario_test.cpp LIBS vio::core_estimator
   TIMEOUT 120)
+# Links the operator new/delete replacement: keep it in its own executable.
+vio_add_test(smoother_alloc_test LABELS unit SOURCES smoother_alloc_test.cpp
+  LIBS vio::core_estimator vio::rt_alloc_guard TIMEOUT 120)

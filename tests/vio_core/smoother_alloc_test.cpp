@@ -1,0 +1,61 @@
+// The smoother's steady state allocates nothing: every IMU sample and frame update (solve,
+// marginalisation, frame drop, re-anchoring, covariance) after the window has filled, counted by the
+// operator new hook of rt::alloc_guard.
+#include <gtest/gtest.h>
+
+#include <vector>
+
+#include "estimator_scenario.hpp"
+#include "vio/core/estimator/sliding_window_smoother.hpp"
+#include "vio/rt/alloc_guard.hpp"
+
+namespace vio::core {
+namespace {
+
+TEST(SmootherAlloc, ReplacementIsActive) { EXPECT_TRUE(rt::alloc_guard::replacement_active()); }
+
+void run_allocation_free(bool stereo) {
+  test::ScenarioOptions o;
+  o.stereo = stereo;
+  test::Scenario sc(o);
+  SlidingWindowSmoother sm(SmootherConfig{}, sc.noise(), sc.cam0(), stereo ? &sc.cam1() : nullptr);
+  const int64_t t0 = 1'000'000'000, dt_imu = 5'000'000, dt_cam = 50'000'000;
+  const int64_t t_end = t0 + 8'000'000'000, t_guard = t0 + 3'000'000'000;
+  // Inputs are made before the guarded section (the scenario itself allocates).
+  std::vector<ImuMeasurement> imu;
+  std::vector<TrackedFrame> frames;
+  for (int64_t t = t0 - 100'000'000; t <= t_end; t += dt_imu) {
+    imu.push_back(sc.imu(t));
+    if (t > t0 && (t - t0) % dt_cam == 0) frames.push_back(sc.frame(t));
+  }
+  std::size_t next_frame = 0;
+  std::size_t guarded_allocations = 0, guarded_updates = 0, marginalised = 0, dropped = 0;
+  for (const ImuMeasurement& m : imu) {
+    const bool guarded = m.t_ns >= t_guard;
+    rt::AllocGuard g;
+    sm.add_imu(m);
+    if (m.t_ns == t0) sm.initialize(sc.truth(t0), test::scenario_initial_covariance());
+    if (next_frame < frames.size() && frames[next_frame].t_ns == m.t_ns) {
+      const SmootherUpdate u = sm.add_frame(frames[next_frame++]);
+      EXPECT_EQ(u.rejection, FrameRejection::kNone);
+      if (guarded) {
+        ++guarded_updates;
+        marginalised += u.marginalized_oldest ? 1 : 0;
+        dropped += u.dropped_frame ? 1 : 0;
+      }
+    }
+    (void)sm.gyro_rotation(m.t_ns - dt_cam, m.t_ns);
+    if (guarded) guarded_allocations += g.allocations();
+  }
+  EXPECT_EQ(guarded_allocations, 0U);
+  EXPECT_GT(guarded_updates, 90U);
+  EXPECT_GT(marginalised, 10U);  // both window strategies ran inside the guarded part
+  EXPECT_GT(dropped, 10U);
+  EXPECT_LT((sm.newest().nav.p_w - sc.truth(sm.newest().nav.t_ns).nav.p_w).norm(), 0.3);
+}
+
+TEST(SmootherAlloc, MonocularSteadyStateAllocatesNothing) { run_allocation_free(false); }
+TEST(SmootherAlloc, StereoSteadyStateAllocatesNothing) { run_allocation_free(true); }
+
+}  // namespace
+}  // namespace vio::core
