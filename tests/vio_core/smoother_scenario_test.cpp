@@ -22,6 +22,7 @@ struct RunResult {
   int marginalized = 0;
   int dropped = 0;
   double mean_solve_ms = 0.0;
+  double mean_iterations = 0.0;
   Eigen::Vector3d final_gyro_bias = Eigen::Vector3d::Zero();
   Eigen::Vector3d final_accel_bias = Eigen::Vector3d::Zero();
   double nees_position = 0.0;  // of the final state
@@ -40,6 +41,7 @@ RunResult run(test::ScenarioOptions o, double duration_s, SmootherConfig cfg = {
   bool have_prev = false;
   RunResult r;
   double solve_ms = 0.0;
+  int iterations = 0;
   int updates = 0;
   for (int64_t t = t0 - 200'000'000; t <= t0 + static_cast<int64_t>(duration_s * 1e9); t += dt_imu) {
     const ImuMeasurement m = sc.imu(t);
@@ -61,6 +63,7 @@ RunResult run(test::ScenarioOptions o, double duration_s, SmootherConfig cfg = {
       const SmootherUpdate u = sm.add_frame(sc.frame(t));
       EXPECT_EQ(u.rejection, FrameRejection::kNone);
       solve_ms += u.solve_ms;
+      iterations += u.iterations;
       ++updates;
       r.max_frames = std::max(r.max_frames, sm.frames());
       if (t - t0 > 2'000'000'000) r.min_observed = std::min(r.min_observed, u.observed_landmarks);
@@ -78,14 +81,15 @@ RunResult run(test::ScenarioOptions o, double duration_s, SmootherConfig cfg = {
   r.final_velocity_error_mps = (est.nav.v_w - truth.nav.v_w).norm();
   r.dead_reckoning_error_m = (dr.p_w - sc.truth(prev.t_ns).nav.p_w).norm();
   r.mean_solve_ms = solve_ms / std::max(updates, 1);
+  r.mean_iterations = static_cast<double>(iterations) / std::max(updates, 1);
   r.final_gyro_bias = est.bias.gyro_rps;
   r.final_accel_bias = est.bias.accel_mps2;
   r.nees_position = dp.dot(sm.newest_covariance().block<3, 3>(kPos, kPos).inverse() * dp);
   std::printf("final |dp| %.3f m (max %.3f), |dR| %.3f deg, |dv| %.3f m/s; dead reckoning %.2f m; frames <= %d, "
-              "observed >= %d, marginalised %d, dropped %d, %.2f ms/update, bg (%.4f %.4f %.4f), ba (%.3f %.3f %.3f), "
+              "observed >= %d, marginalised %d, dropped %d, %.2f ms/update (%.1f iterations), bg (%.4f %.4f %.4f), ba (%.3f %.3f %.3f), "
               "position NEES %.2f\n",
               r.final_position_error_m, r.max_position_error_m, r.final_rotation_error_deg, r.final_velocity_error_mps,
-              r.dead_reckoning_error_m, r.max_frames, r.min_observed, r.marginalized, r.dropped, r.mean_solve_ms,
+              r.dead_reckoning_error_m, r.max_frames, r.min_observed, r.marginalized, r.dropped, r.mean_solve_ms, r.mean_iterations,
               r.final_gyro_bias.x(), r.final_gyro_bias.y(), r.final_gyro_bias.z(), r.final_accel_bias.x(),
               r.final_accel_bias.y(), r.final_accel_bias.z(), r.nees_position);
   return r;

@@ -33,6 +33,10 @@ constexpr double kOutlierFactor = 3.0;
 // (Forster eq. 44 is linear in the bias change; VINS-Mono repropagates at similar thresholds).
 constexpr double kRepreintegrateGyroRps = 2e-3;
 constexpr double kRepreintegrateAccelMps2 = 5e-2;
+// Levenberg-Marquardt stops when an accepted step lowers the cost by less than this fraction, or
+// when no state moves by more than kMinStep (m, rad, m/s, ...).
+constexpr double kMinRelativeDecrease = 1e-5;
+constexpr double kMinStep = 1e-5;
 
 // Adds the [rot, pos] 6x6 block M into the 15x15 block (a, b) of H.
 void add_pose_block(Eigen::MatrixXd& H, int a, int b, const Matrix6d& M) {
@@ -494,7 +498,9 @@ void SlidingWindowSmoother::optimize(SmootherUpdate& u) {
       const double decrease = cost - new_cost;
       lambda = std::max(lambda / 3.0, 1e-8);
       cost = linearize(lambda, Scope::kAll);
-      if (decrease < 1e-6 * new_cost || dx.lpNorm<Eigen::Infinity>() < 1e-8) break;
+      // Converged: the cost barely moves, or the step is below 0.01 mm / 0.01 mrad (the noise floor
+      // of a window is far above either).
+      if (decrease < kMinRelativeDecrease * new_cost || dx.lpNorm<Eigen::Infinity>() < kMinStep) break;
     } else {
       for (int k = 0; k < frames_; ++k) states_[static_cast<std::size_t>(k)] = states_backup_[static_cast<std::size_t>(k)];
       for (int l = 0; l < landmark_count_; ++l) landmarks_[static_cast<std::size_t>(l)].rho = rho_backup_[static_cast<std::size_t>(l)];
