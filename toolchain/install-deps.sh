@@ -17,7 +17,8 @@ BUILD=(cmake ninja-build g++ make pkg-config libeigen3-dev
 CROSS=(g++-aarch64-linux-gnu qemu-user-static mmdebstrap)
 SANITIZE=(clang libclang-rt-14-dev)
 HIL=(qemu-system-x86 linux-image-amd64 linux-headers-amd64 busybox-static can-utils v4l-utils gpiod
-     iproute2 cpio kmod)
+     iproute2 cpio kmod
+     linux-source-6.1)  # gpio-sim.ko, built out of tree by tests/hil/build-gpio-sim.sh
 
 want=("${BUILD[@]}")
 for arg in "$@"; do

@@ -38,3 +38,28 @@ vio_add_test(socketcan_frame_test LABELS unit SOURCES socketcan_frame_test.cpp L
 vio_add_test(socketcan_bus_test LABELS unit SOURCES socketcan_bus_test.cpp LIBS vio::drivers_socketcan)
 vio_add_test(socketcan_alloc_test LABELS unit SOURCES socketcan_alloc_test.cpp
   LIBS vio::drivers_socketcan vio::rt_alloc_guard)
+
+# v4l2 (V4l2Camera on V4L2 capture devices). Host tests need no video device: the pure rules are
+# tested directly and the device is scripted through V4l2DeviceOps (v4l2_fake_device.hpp); the
+# tests against the vivid driver in a qemu guest are in tests/hil/.
+vio_add_test(v4l2_format_test LABELS unit SOURCES v4l2_format_test.cpp LIBS vio::drivers_v4l2)
+vio_add_test(v4l2_timing_test LABELS unit SOURCES v4l2_timing_test.cpp LIBS vio::drivers_v4l2)
+vio_add_test(v4l2_conversion_test LABELS unit SOURCES v4l2_conversion_test.cpp LIBS vio::drivers_v4l2)
+vio_add_test(v4l2_camera_test LABELS unit SOURCES v4l2_camera_test.cpp LIBS vio::drivers_v4l2)
+vio_add_test(v4l2_alloc_test LABELS unit SOURCES v4l2_alloc_test.cpp
+  LIBS vio::drivers_v4l2 vio::rt_alloc_guard)
+
+# gpiod (GpiodEdges/GpiodOutput, libgpiod 1.6). The host has no GPIO chip: configuration errors
+# only here; edges, outputs and libgpiod-tool interop against gpio-sim in tests/hil/.
+vio_add_test(gpiod_config_test LABELS unit SOURCES gpiod_config_test.cpp LIBS vio::drivers_gpiod)
+
+# hid_imu (HidImu over hidapi; report codec, DeviceClockModel, HidImuStream). The device is scripted
+# through HidTransport; the tests against a virtual device on /dev/uhid are in tests/hil/.
+vio_add_test(hid_imu_report_test LABELS unit SOURCES hid_imu_report_test.cpp LIBS vio::drivers_hid_imu)
+vio_add_test(device_clock_model_test LABELS unit SOURCES device_clock_model_test.cpp LIBS vio::drivers_hid_imu)
+vio_add_test(hid_imu_stream_test LABELS unit SOURCES hid_imu_stream_test.cpp LIBS vio::drivers_hid_imu)
+vio_add_test(hid_imu_test LABELS unit SOURCES hid_imu_test.cpp LIBS vio::drivers_hid_imu vio::rt_alloc_guard)
+vio_add_fuzzer(hid_imu_report_fuzz
+  SOURCES fuzz/hid_imu_report_fuzz.cpp
+  LIBS vio::drivers_hid_imu
+  CORPUS ${PROJECT_SOURCE_DIR}/tests/fuzz/corpus/hid_imu_report_fuzz)

@@ -16,3 +16,46 @@ add_test(NAME hil.socketcan
     socketcan=$<TARGET_FILE:socketcan_hil_test>)
 set_tests_properties(hil.socketcan PROPERTIES
   LABELS hil SKIP_RETURN_CODE 77 TIMEOUT 660 RUN_SERIAL TRUE)
+
+# GPIO: GpiodEdges/GpiodOutput against gpio-sim, which Debian's kernel lacks: build-gpio-sim.sh
+# builds gpio-sim.ko from linux-source-6.1 against linux-headers (cached in the build tree; exit
+# 77, skipped, when either is missing), then the guest insmods it and runs the test with the
+# libgpiod 1.6 tools beside it.
+add_executable(gpiod_hil_test gpiod_hil_test.cpp)
+vio_target_defaults(gpiod_hil_test)
+target_link_libraries(gpiod_hil_test PRIVATE vio::drivers_gpiod GTest::gtest GTest::gtest_main)
+add_test(NAME hil.gpiod
+  COMMAND bash -c "bash \"$0\"/build-gpio-sim.sh \"$1\" && exec bash \"$0\"/run-guest.sh --work \"$2\" --timeout \"$3\" --module configfs --ko \"$1\"/gpio-sim.ko --tool gpioinfo --tool gpioget --tool gpioset --tool gpiomon gpiod=\"$4\""
+    ${CMAKE_CURRENT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/gpio-sim ${CMAKE_CURRENT_BINARY_DIR}/gpiod-guest
+    ${VIO_HIL_TIMEOUT_S} $<TARGET_FILE:gpiod_hil_test>)
+set_tests_properties(hil.gpiod PROPERTIES
+  LABELS hil SKIP_RETURN_CODE 77 TIMEOUT 720 RUN_SERIAL TRUE)
+
+# USB HID IMU: HidImu through hidapi/hidraw against a virtual IMU the test creates on /dev/uhid.
+add_executable(hid_imu_hil_test hid_imu_hil_test.cpp)
+vio_target_defaults(hid_imu_hil_test)
+target_link_libraries(hid_imu_hil_test PRIVATE
+  vio::drivers_hid_imu vio::rt_alloc_guard GTest::gtest GTest::gtest_main Threads::Threads)
+add_test(NAME hil.hid_imu
+  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/run-guest.sh
+    --work ${CMAKE_CURRENT_BINARY_DIR}/hid-imu-guest
+    --timeout ${VIO_HIL_TIMEOUT_S}
+    --module uhid --module hid-generic
+    hid_imu=$<TARGET_FILE:hid_imu_hil_test>)
+set_tests_properties(hil.hid_imu PROPERTIES
+  LABELS hil SKIP_RETURN_CODE 77 TIMEOUT 660 RUN_SERIAL TRUE)
+
+# V4L2: V4l2Camera against vivid (capture node /dev/video0, output node /dev/video1 for injecting
+# frames through its output->capture loopback), with v4l2-ctl in the guest for interop.
+add_executable(v4l2_hil_test v4l2_hil_test.cpp)
+vio_target_defaults(v4l2_hil_test)
+target_link_libraries(v4l2_hil_test PRIVATE vio::drivers_v4l2 vio::rt_alloc_guard GTest::gtest GTest::gtest_main)
+add_test(NAME hil.v4l2
+  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/run-guest.sh
+    --work ${CMAKE_CURRENT_BINARY_DIR}/v4l2-guest
+    --timeout ${VIO_HIL_TIMEOUT_S}
+    --module "vivid node_types=0x101 n_devs=1"
+    --tool v4l2-ctl
+    v4l2=$<TARGET_FILE:v4l2_hil_test>)
+set_tests_properties(hil.v4l2 PROPERTIES
+  LABELS hil SKIP_RETURN_CODE 77 TIMEOUT 660 RUN_SERIAL TRUE)

@@ -2,7 +2,8 @@
 # run-guest.sh: hardware-in-loop tests against real kernel drivers on a host whose own kernel lacks
 # them. Boots Debian's own kernel (package linux-image-amd64) under qemu-system-x86_64 with software
 # emulation (TCG, no KVM needed) from a small initramfs built here: busybox, the test binaries and
-# every shared library ldd names, the kernel modules in dependency order, can-utils and iproute2.
+# every shared library ldd names, the kernel modules in dependency order, can-utils and iproute2
+# (plus any --tool, e.g. v4l2-ctl).
 # The guest brings up vcan0 (classic and FD, MTU 72), runs each test binary, prints
 # "HIL RESULT <name> PASS|FAIL" per binary on the serial console, then powers off.
 #
@@ -10,21 +11,29 @@
 #   --work DIR         where the initramfs, the guest script and boot.log go (default: a temp dir)
 #   --timeout S        whole guest run, boot included (default 300)
 #   --kernel-version V /lib/modules/V and /boot/vmlinuz-V (default: newest with both present)
-#   --module M         one more kernel module for the guest (repeatable; can-raw vcan always)
+#   --module 'M [P=V ...]'  one more kernel module for the guest, with its parameters, e.g.
+#                      --module 'vivid node_types=0x101' (repeatable; can-raw vcan sch_tbf always)
+#   --tool T           one more host program for the guest's /usr/bin, with its libraries, e.g.
+#                      v4l2-ctl (repeatable; exit 77 when absent on the host)
+#   --ko FILE          an out-of-tree module file (e.g. gpio-sim.ko from build-gpio-sim.sh),
+#                      insmodded after the --module ones (repeatable)
 # Exit: 0 every binary passed; 1 a failure, a missing result or a timeout; 77 (CTest
 # SKIP_RETURN_CODE) when qemu, the kernel image or busybox is absent. One-time host setup:
 #   toolchain/install-deps.sh --hil
 set -euo pipefail
 
 SKIP=77
-work="" timeout_s=300 kv="" modules=(can-raw vcan sch_tbf) tests=()
+work="" timeout_s=300 kv="" modules=(can-raw vcan sch_tbf) tools=(ip candump cansend canplayer cangen tc) tests=()
+kos=()
 while [ $# -gt 0 ]; do
   case $1 in
     --work) work=$2; shift 2 ;;
     --timeout) timeout_s=$2; shift 2 ;;
     --kernel-version) kv=$2; shift 2 ;;
     --module) modules+=("$2"); shift 2 ;;
-    -h|--help) sed -n '2,17p' "$0"; exit 0 ;;
+    --tool) tools+=("$2"); shift 2 ;;
+    --ko) kos+=("$2"); shift 2 ;;
+    -h|--help) sed -n '2,23p' "$0"; exit 0 ;;
     -*) echo "run-guest.sh: unknown option '$1'" >&2; exit 2 ;;
     *) tests+=("$1"); shift ;;
   esac
@@ -45,8 +54,8 @@ fi
 [ -n "$kv" ] || skip "no kernel image with modules (/boot/vmlinuz-* and /lib/modules/*; apt-get install linux-image-amd64)"
 KERNEL=/boot/vmlinuz-$kv
 [ -r "$KERNEL" ] || skip "$KERNEL is not readable by $(id -un) (Debian installs it mode 0600; run as root or chmod it)"
-for t in ip candump cansend canplayer cangen tc modprobe cpio; do
-  command -v $t >/dev/null || skip "'$t' not installed (toolchain/install-deps.sh --hil)"
+for t in "${tools[@]}" modprobe cpio; do
+  command -v "$t" >/dev/null || skip "'$t' not installed (toolchain/install-deps.sh --hil)"
 done
 
 [ -n "$work" ] || work=$(mktemp -d /tmp/vio-hil.XXXXXX)
@@ -71,7 +80,7 @@ add_binary() {
     [ -e "$root$lib" ] || install -D -m755 "$lib" "$root$lib"
   done
 }
-for t in ip candump cansend canplayer cangen tc; do add_binary "$(command -v $t)" /usr/bin/$t; done
+for t in "${tools[@]}"; do add_binary "$(command -v "$t")" "/usr/bin/${t##*/}"; done
 
 # Test binaries: /hil/<name>, with the gtest filter, if any, in the guest script.
 guest_tests=""
@@ -84,13 +93,21 @@ for spec in "${tests[@]}"; do
   guest_tests+="run_test $name '${filter:-*}'"$'\n'
 done
 
-# Kernel modules in dependency order (modprobe --show-depends prints the insmod lines).
+# Kernel modules in dependency order (modprobe --show-depends prints the insmod lines, the module
+# itself last: its parameters go on that line). /etc/modules.load: "path [param=value ...]".
 : > "$root/etc/modules.load"
-for m in "${modules[@]}"; do
-  modprobe -S "$kv" --show-depends "$m" || { echo "run-guest.sh: no module '$m' for kernel $kv" >&2; exit 1; }
-done | awk '$1 == "insmod" && !seen[$2]++ {print $2}' | while read -r f; do
+for spec in "${modules[@]}"; do
+  read -r m params <<< "$spec"
+  deps=$(modprobe -S "$kv" --show-depends "$m") || { echo "run-guest.sh: no module '$m' for kernel $kv" >&2; exit 1; }
+  printf '%s\n' "$deps" | awk -v p="$params" '$1 == "insmod" {l[++n] = $2} END {for (i = 1; i <= n; i++) print l[i] (i == n && p != "" ? " " p : "")}'
+done | awk '!seen[$1]++' | while read -r f params; do
   install -D -m644 "$f" "$root$f"
-  echo "$f" >> "$root/etc/modules.load"
+  echo "$f${params:+ $params}" >> "$root/etc/modules.load"
+done
+for f in "${kos[@]}"; do
+  [ -r "$f" ] || { echo "run-guest.sh: module file '$f' not found" >&2; exit 1; }
+  install -D -m644 "$f" "$root/lib/modules/extra/${f##*/}"
+  echo "/lib/modules/extra/${f##*/}" >> "$root/etc/modules.load"
 done
 
 cat > "$root/init" <<GUEST
@@ -98,7 +115,7 @@ cat > "$root/init" <<GUEST
 export PATH=/usr/bin:/bin HOME=/tmp
 mount -t proc proc /proc; mount -t sysfs sys /sys; mount -t devtmpfs dev /dev; mount -t tmpfs tmp /tmp
 cd /tmp
-while read -r m; do insmod "\$m" || echo "HIL INSMOD FAIL \$m"; done < /etc/modules.load
+while read -r m a; do insmod "\$m" \$a || echo "HIL INSMOD FAIL \$m \$a"; done < /etc/modules.load
 # iproute2 by full path: busybox sh runs its own (smaller) ip/tc applets before searching PATH.
 /usr/bin/ip link set lo up
 /usr/bin/ip link add dev vcan0 type vcan && /usr/bin/ip link set vcan0 mtu 72 &&
