@@ -355,6 +355,52 @@ TEST(ReplayDriver, StoppedImuNoLongerHoldsTheCamera) {
   EXPECT_EQ(got, 10U);
 }
 
+// A recording with bad stamps, opened with EurocBadTimestamp::skip: the IMU replays strictly
+// increasing stamps with contiguous seq, and stats().rejected counts each skipped row once the
+// replay has passed its place in the file.
+TEST(ReplayDriver, SkippedImuRowsAreCountedAsRejectedWhenPassed) {
+  TempDir dir;
+  EurocWriterLayout layout;
+  EurocCameraYaml cam;
+  cam.info = {8, 8, 20.0};
+  layout.cameras.push_back(cam);
+  layout.imu.info.rate_hz = 200.0;
+  EurocWriterOptions faulty;
+  faulty.allow_unordered_timestamps = true;
+  constexpr int64_t P = 5'000'000;
+  {
+    auto w = EurocWriter::create(dir.path(), layout, faulty);
+    // rows: 1P 2P 2P(dup) 4P 3P(swap) 5P 6P 900P(outlier) 7P 8P, then a last row out of order.
+    for (const int64_t k : {1, 2, 2, 4, 3, 5, 6, 900, 7, 8, 1}) w->write_imu(EurocImuRow{k * P, {}, {0.0, 0.0, 9.81}});
+    w->write_image(0, P, cv::Mat(8, 8, CV_8UC1, cv::Scalar(0)));
+  }
+  EurocDatasetOptions skip;
+  skip.csv.on_bad_timestamp = EurocBadTimestamp::skip;
+  const auto ds = std::make_shared<const EurocDataset>(EurocDataset::open(dir.path(), skip));
+  ASSERT_EQ(ds->imu().size(), 7U);
+  ReplayClock clock(max_speed(kSecond));
+  ReplayImu imu(ds, clock);
+  ASSERT_EQ(imu.start(), IoStatus::ok);
+  std::array<hal::ImuSample, 1> one{};
+  std::vector<uint64_t> rejected_after;  // stats().rejected after each delivered sample
+  std::vector<int64_t> t;
+  for (;;) {
+    std::size_t n = 0;
+    const IoStatus st = imu.read(one, n, kSecond);
+    if (st == IoStatus::end_of_stream) break;
+    ASSERT_EQ(st, IoStatus::ok);
+    ASSERT_EQ(one[0].seq, t.size()) << "seq counts accepted rows: a skipped row is no loss";
+    t.push_back(one[0].t_ns);
+    rejected_after.push_back(imu.stats().rejected);
+  }
+  EXPECT_EQ(t, (std::vector<int64_t>{1 * P, 2 * P, 4 * P, 5 * P, 6 * P, 7 * P, 8 * P}));
+  // The dup sits before 4P, the swapped 3P before 5P, the outlier before 7P, the last row after 8P
+  // (passed once 8P, the last sample, is out).
+  EXPECT_EQ(rejected_after, (std::vector<uint64_t>{0, 0, 1, 2, 2, 3, 4}));
+  EXPECT_EQ(imu.stats().rejected, 4U);
+  EXPECT_EQ(imu.stats().samples, 7U);
+}
+
 TEST(ReplayDriver, AcquireReleaseAndReadAllocateNothing) {
   TempDir dir;
   test::SyntheticSpec spec;

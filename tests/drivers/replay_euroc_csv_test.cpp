@@ -1,7 +1,9 @@
 // EuRoC data.csv parsers: tolerance (CRLF, spaces, comments) and error messages naming file/line.
 #include <gtest/gtest.h>
 
+#include <initializer_list>
 #include <string>
+#include <vector>
 
 #include "vio/drivers/replay/euroc_csv.hpp"
 #include "vio/drivers/replay/euroc_format_error.hpp"
@@ -103,7 +105,7 @@ TEST(ReplayEurocCsv, NonMonotonicTimestampIsAnError) {
 
 TEST(ReplayEurocCsv, OutOfOrderRowsCanBeSkippedAndCounted) {
   EurocCsvOptions opt;
-  opt.skip_out_of_order_rows = true;
+  opt.on_bad_timestamp = EurocBadTimestamp::skip;
   EurocCsvReport r;
   const auto rows = parse_euroc_image_csv("10,a.png\n10,b.png\n5,c.png\n20,d.png\n15,e.png\n30,f.png\n",
                                           "cam0/data.csv", opt, r);
@@ -116,6 +118,86 @@ TEST(ReplayEurocCsv, OutOfOrderRowsCanBeSkippedAndCounted) {
   EXPECT_EQ(r.rows_accepted, 3U);
   ASSERT_EQ(r.warnings.size(), 3U);
   EXPECT_NE(r.warnings[0].find("cam0/data.csv:2:"), std::string::npos) << r.warnings[0];
+}
+
+// IMU rows with the given stamps (all values zero), one per line after a header.
+std::string imu_text(std::initializer_list<int64_t> stamps) {
+  std::string text = "#timestamp [ns],w_x,w_y,w_z,a_x,a_y,a_z\n";
+  for (const int64_t t : stamps) text += std::to_string(t) + ",0,0,0,0,0,9.81\n";
+  return text;
+}
+
+std::vector<int64_t> stamps_of(const std::vector<EurocImuRow>& rows) {
+  std::vector<int64_t> out;
+  for (const auto& r : rows) out.push_back(r.t_ns);
+  return out;
+}
+
+EurocCsvOptions skip_bad() {
+  EurocCsvOptions opt;
+  opt.on_bad_timestamp = EurocBadTimestamp::skip;
+  return opt;
+}
+
+TEST(ReplayEurocCsv, ForwardOutlierIsRejectedNamingItsOwnLine) {
+  const std::string text = imu_text({10, 20, 1000, 30, 40, 50});
+  const std::string msg = error_of([&] {
+    EurocCsvReport r;
+    parse_euroc_imu_csv(text, "imu0/data.csv", {}, r);
+  });
+  // The outlier is line 4 (header, 10, 20, 1000), not the in-order rows after it.
+  EXPECT_NE(msg.find("imu0/data.csv:4: timestamp 1000 jumps ahead of the rows after it (30 on line 5, 40 on line 6), "
+                     "980 ns after 20 on line 3; expected strictly increasing timestamps"),
+            std::string::npos)
+      << msg;
+}
+
+TEST(ReplayEurocCsv, ForwardOutlierIsSkippedAloneAndCounted) {
+  EurocCsvReport r;
+  const auto rows = parse_euroc_imu_csv(imu_text({10, 20, 1000, 30, 40, 50}), "imu0/data.csv", skip_bad(), r);
+  EXPECT_EQ(stamps_of(rows), (std::vector<int64_t>{10, 20, 30, 40, 50})) << "only the outlier goes";
+  EXPECT_EQ(r.skipped_forward_jump, 1U);
+  EXPECT_EQ(r.skipped_non_monotonic, 0U);
+  EXPECT_EQ(r.skipped(), 1U);
+  EXPECT_EQ(r.skipped_before_row, (std::vector<std::size_t>{2}));
+  ASSERT_EQ(r.warnings.size(), 1U);
+  EXPECT_NE(r.warnings[0].find("imu0/data.csv:4:"), std::string::npos) << r.warnings[0];
+  EXPECT_NE(r.warnings[0].find("(row skipped)"), std::string::npos) << r.warnings[0];
+
+  // On the first row there is no row before it to compare with; the two after it decide.
+  EurocCsvReport r2;
+  const auto rows2 = parse_euroc_imu_csv(imu_text({5000, 10, 20, 30}), "imu0/data.csv", skip_bad(), r2);
+  EXPECT_EQ(stamps_of(rows2), (std::vector<int64_t>{10, 20, 30}));
+  EXPECT_EQ(r2.skipped_forward_jump, 1U);
+  EXPECT_EQ(r2.skipped_before_row, (std::vector<std::size_t>{0}));
+}
+
+TEST(ReplayEurocCsv, SwappedNeighboursAreOutOfOrderNotAJump) {
+  const std::string text = imu_text({10, 30, 20, 40, 50});
+  const std::string msg = error_of([&] {
+    EurocCsvReport r;
+    parse_euroc_imu_csv(text, "imu0/data.csv", {}, r);
+  });
+  EXPECT_NE(msg.find("imu0/data.csv:4: timestamp 20 is earlier than 30 on line 3"), std::string::npos) << msg;
+  EurocCsvReport r;
+  const auto rows = parse_euroc_imu_csv(text, "imu0/data.csv", skip_bad(), r);
+  EXPECT_EQ(stamps_of(rows), (std::vector<int64_t>{10, 30, 40, 50}));
+  EXPECT_EQ(r.skipped_non_monotonic, 1U);
+  EXPECT_EQ(r.skipped_forward_jump, 0U);
+  EXPECT_EQ(r.skipped_before_row, (std::vector<std::size_t>{2}));
+}
+
+TEST(ReplayEurocCsv, AllThreeFaultsInOneFileAreCountedApart) {
+  // dup of 20, a swap of 50/40, an outlier 9000, and a forward gap (70 -> 200) that is legitimate.
+  EurocCsvReport r;
+  const auto rows = parse_euroc_imu_csv(imu_text({10, 20, 20, 30, 50, 40, 60, 9000, 70, 200, 210}), "imu0/data.csv",
+                                        skip_bad(), r);
+  EXPECT_EQ(stamps_of(rows), (std::vector<int64_t>{10, 20, 30, 50, 60, 70, 200, 210}));
+  EXPECT_EQ(r.skipped_duplicate, 1U);
+  EXPECT_EQ(r.skipped_non_monotonic, 1U);
+  EXPECT_EQ(r.skipped_forward_jump, 1U);
+  EXPECT_EQ(r.rows_accepted, rows.size());
+  EXPECT_EQ(r.skipped_before_row, (std::vector<std::size_t>{2, 4, 5}));
 }
 
 TEST(ReplayEurocCsv, ImageFileNameMustStayInDataFolder) {

@@ -151,7 +151,7 @@ TEST_F(ReplayEurocBadDataset, NonMonotonicImu) {
   EXPECT_NE(msg.find("data.csv:62: timestamp 1000000001 is earlier than"), std::string::npos) << msg;
   // With the option the row is skipped and counted instead.
   EurocDatasetOptions opt;
-  opt.csv.skip_out_of_order_rows = true;
+  opt.csv.on_bad_timestamp = EurocBadTimestamp::skip;
   const EurocDataset ds = EurocDataset::open(seq(), opt);
   EXPECT_EQ(ds.imu().size(), 60U);
   EXPECT_EQ(ds.imu_csv_report().skipped_non_monotonic, 1U);
@@ -166,7 +166,7 @@ TEST_F(ReplayEurocBadDataset, DuplicateCameraTimestamp) {
   EXPECT_NE(msg.find("cam0/data.csv:8: duplicate timestamp"), std::string::npos) << msg;
   EXPECT_NE(msg.find("(also on line 7)"), std::string::npos) << msg;
   EurocDatasetOptions opt;
-  opt.csv.skip_out_of_order_rows = true;
+  opt.csv.on_bad_timestamp = EurocBadTimestamp::skip;
   const EurocDataset ds = EurocDataset::open(seq(), opt);
   EXPECT_EQ(ds.cam0().frames().size(), 6U);
   EXPECT_EQ(ds.cam0().csv_report().skipped_duplicate, 1U);

@@ -1,5 +1,5 @@
 // EurocWriter: writer -> reader round trips are bit-exact, rows hit the disk as they are written,
-// and an existing recording is never overwritten.
+// an existing recording is never overwritten, and faulty stamps are written only when asked for.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -7,6 +7,7 @@
 #include <limits>
 #include <random>
 #include <string>
+#include <vector>
 
 #include <opencv2/core.hpp>
 
@@ -81,10 +82,12 @@ TEST(ReplayEurocWriter, RoundTripIsBitExact) {
   EXPECT_EQ(ds.cam0().info().width_px, 40);
   EXPECT_EQ(ds.cam0().info().height_px, 30);
   ASSERT_EQ(ds.cam0().frames().size(), 5U);
-  ASSERT_EQ(ds.cam1()->frames().size(), 5U);
+  const EurocCamera* cam1 = ds.cam1();
+  if (cam1 == nullptr) FAIL() << "no cam1";  // an early return g++ -Wnull-dereference can follow
+  ASSERT_EQ(cam1->frames().size(), 5U);
   for (std::size_t k = 0; k < 5; ++k) {
     const cv::Mat a = ds.cam0().load_image(k, EurocImageDecode::unchanged);
-    const cv::Mat b = ds.cam1()->load_image(k);
+    const cv::Mat b = cam1->load_image(k);
     ASSERT_EQ(a.type(), CV_8UC1);
     EXPECT_EQ(cv::countNonZero(a != images[k]), 0) << "cam0 frame " << k;
     EXPECT_EQ(cv::countNonZero(b != (255 - images[k])), 0) << "cam1 frame " << k;
@@ -147,6 +150,52 @@ TEST(ReplayEurocWriter, RefusesOutOfOrderRowsAndWrongImages) {
   const EurocDataset ds = EurocDataset::open(dir.path());
   EXPECT_EQ(ds.imu().size(), 1U);
   EXPECT_EQ(ds.cam0().frames().size(), 0U);
+}
+
+std::string open_error(const fs::path& folder) {
+  try {
+    (void)EurocDataset::open(folder);
+  } catch (const EurocFormatError& e) {
+    return e.what();
+  }
+  return "<no error>";
+}
+
+TEST(ReplayEurocWriter, FaultInjectionWritesBadStampsThatTheReaderRejectsOrSkips) {
+  TempDir dir;
+  EurocWriterLayout layout = stereo_layout(8, 8);
+  layout.cameras.resize(1);
+  EurocWriterOptions options;
+  options.allow_unordered_timestamps = true;
+  {
+    auto w = EurocWriter::create(dir.path(), layout, options);
+    // A duplicate (20), a swap (40 before 30), a forward outlier (5000).
+    for (const int64_t t : {10, 20, 20, 40, 30, 50, 60, 5000, 70, 80}) w->write_imu(EurocImuRow{t, {}, {0.0, 0.0, 9.81}});
+    EXPECT_THROW(w->write_imu(EurocImuRow{-1, {}, {}}), EurocFormatError) << "negative stamps stay refused";
+    w->write_image(0, 100, cv::Mat(8, 8, CV_8UC1, cv::Scalar(1)));
+    w->write_image(0, 100, cv::Mat(8, 8, CV_8UC1, cv::Scalar(2)));  // same stamp: a second file, not a replacement
+    w->write_image(0, 200, cv::Mat(8, 8, CV_8UC1, cv::Scalar(3)));
+  }
+  const fs::path data = dir.path() / "mav0" / "cam0" / "data";
+  EXPECT_TRUE(fs::exists(data / "100.png"));
+  EXPECT_TRUE(fs::exists(data / "100-1.png"));
+
+  // Default: refused at the first bad row, named by file and line (header is line 1).
+  const std::string msg = open_error(dir.path());
+  EXPECT_NE(msg.find("imu0/data.csv:4: duplicate timestamp 20 (also on line 3)"), std::string::npos) << msg;
+
+  EurocDatasetOptions skip;
+  skip.csv.on_bad_timestamp = EurocBadTimestamp::skip;
+  const EurocDataset ds = EurocDataset::open(dir.path(), skip);
+  std::vector<int64_t> t;
+  for (const auto& r : ds.imu()) t.push_back(r.t_ns);
+  EXPECT_EQ(t, (std::vector<int64_t>{10, 20, 40, 50, 60, 70, 80}));
+  EXPECT_EQ(ds.imu_csv_report().skipped_duplicate, 1U);
+  EXPECT_EQ(ds.imu_csv_report().skipped_non_monotonic, 1U);
+  EXPECT_EQ(ds.imu_csv_report().skipped_forward_jump, 1U);
+  ASSERT_EQ(ds.cam0().frames().size(), 2U);
+  EXPECT_EQ(ds.cam0().csv_report().skipped_duplicate, 1U);
+  EXPECT_EQ(ds.cam0().load_image(0).at<uint8_t>(0, 0), 1) << "the first image of a repeated stamp is kept";
 }
 
 TEST(ReplayEurocWriter, NeverOverwritesARecording) {

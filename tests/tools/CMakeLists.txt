@@ -24,3 +24,6 @@ if(VIO_BUILD_BENCHMARKS)
   add_test(NAME sim_render_bench COMMAND sim_render_bench --benchmark_min_time=0.5)
   set_tests_properties(sim_render_bench PROPERTIES LABELS bench TIMEOUT 300)
 endif()
+# vio-sim timestamp faults (dup_ts, ooo_ts, jump_ts) read back by EurocDataset: rejected at their line, or skipped and counted.
+vio_add_test(sim_timestamp_faults_test LABELS unit faults SOURCES sim_timestamp_faults_test.cpp
+  LIBS vio::tools_sim vio::drivers_replay)

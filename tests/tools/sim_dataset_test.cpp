@@ -21,23 +21,12 @@ fs::path fresh_dir(const std::string& name) {
   return p;
 }
 
-// A quarter-resolution EuRoC cam0 (188 x 120) keeps fault tests fast; geometry tests use full size.
-core::CameraCalibration small_camera(const core::CameraCalibration& full) {
-  core::CameraCalibration c = full;
-  c.width_px = 188;
-  c.height_px = 120;
-  c.fx_px /= 4.0;
-  c.fy_px /= 4.0;
-  c.cx_px = (c.cx_px + 0.5) / 4.0 - 0.5;
-  c.cy_px = (c.cy_px + 0.5) / 4.0 - 0.5;
-  return c;
-}
-
 SimulationConfig small_config(double duration_s, uint64_t seed) {
   SimulationConfig c = default_simulation_config();
   c.duration_s = duration_s;
   c.seed = seed;
-  for (core::CameraCalibration& cam : c.cameras) cam = small_camera(cam);
+  // A quarter-resolution EuRoC cam0 (188 x 120) keeps fault tests fast; geometry tests use full size.
+  for (core::CameraCalibration& cam : c.cameras) cam = downscaled_camera(cam, 4);
   return c;
 }
 
@@ -203,7 +192,7 @@ TEST(SimFaults, JitterAndDuplicateStamps) {
   config.faults = parse_fault_spec("jitter_ms=2,dup_ts=0.1");
   Simulator sim(config);
   MemoryDatasetSink sink;
-  sim.run(sink);
+  const SimulationStats st = sim.run(sink);
   double max_jitter = 0.0;
   for (std::size_t k = 0; k < sink.frames.size(); ++k) {
     const int64_t nominal = sim.t_begin_ns() + static_cast<int64_t>(k) * sim.camera_period_ns();
@@ -213,8 +202,9 @@ TEST(SimFaults, JitterAndDuplicateStamps) {
   EXPECT_GT(max_jitter, 1.0);
   std::size_t dups = 0;
   for (std::size_t k = 1; k < sink.imu_rows.size(); ++k) {
-    if (sink.imu_rows[k].t_ns - sink.imu_rows[k - 1].t_ns <= 1) ++dups;
+    if (sink.imu_rows[k].t_ns == sink.imu_rows[k - 1].t_ns) ++dups;  // true duplicates
   }
+  EXPECT_EQ(dups, st.imu_dup_ts);
   const double frac = static_cast<double>(dups) / static_cast<double>(sink.imu_rows.size());
   EXPECT_GT(frac, 0.05);
   EXPECT_LT(frac, 0.15);

@@ -6,8 +6,8 @@
 #include <string>
 #include <utility>
 
+#include "scripted_wait.hpp"
 #include "take_one.hpp"
-#include "vio/drivers/detail/deadline.hpp"
 
 namespace vio::drivers {
 namespace {
@@ -206,9 +206,7 @@ hal::IoStatus FakeCamera::acquire(hal::Frame& out, std::int64_t timeout_ns) {
     errors_.fetch_add(1U, std::memory_order_relaxed);
     return hal::IoStatus::io_error;
   }
-  std::int64_t now = clock_.now_ns();
-  const std::int64_t deadline = detail::deadline_ns(now, timeout_ns);
-  for (;;) {
+  return detail::wait_for_script(clock_, timeout_ns, [&](std::int64_t now) {
     capture_until(now);
     if (ready_count_ > 0) {
       const std::uint32_t index = ready_[ready_head_];
@@ -221,20 +219,14 @@ hal::IoStatus FakeCamera::acquire(hal::Frame& out, std::int64_t timeout_ns) {
       out.data = bytes.data();
       out.size_bytes = bytes.size();
       frames_.fetch_add(1U, std::memory_order_relaxed);
-      return hal::IoStatus::ok;
+      return detail::ScriptStep::done(hal::IoStatus::ok);
     }
     const auto t_ns = frame_t_ns(next_k_);
     if (!t_ns) {
-      return hal::IoStatus::end_of_stream;
+      return detail::ScriptStep::done(hal::IoStatus::end_of_stream);
     }
-    const std::int64_t available_t_ns = *t_ns + config_.latency_ns;
-    if (available_t_ns > deadline) {
-      clock_.sleep_until_ns(deadline);
-      return hal::IoStatus::timeout;
-    }
-    clock_.sleep_until_ns(available_t_ns);
-    now = clock_.now_ns();
-  }
+    return detail::ScriptStep::wait_until(*t_ns + config_.latency_ns);  // when frame k reaches the host
+  });
 }
 
 void FakeCamera::release(std::uint32_t buffer_index) {

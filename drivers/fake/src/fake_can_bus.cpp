@@ -1,6 +1,6 @@
 #include "vio/drivers/fake_can_bus.hpp"
 
-#include "vio/drivers/detail/deadline.hpp"
+#include "scripted_wait.hpp"
 
 namespace vio::drivers {
 
@@ -35,40 +35,25 @@ hal::IoStatus FakeCanBus::send(const hal::CanFrame& f) {
 }
 
 hal::IoStatus FakeCanBus::receive(hal::CanFrame& out, std::int64_t timeout_ns) {
-  std::int64_t now = clock_.now_ns();
-  const std::int64_t deadline = detail::deadline_ns(now, timeout_ns);
-  for (;;) {
+  return detail::wait_for_script(clock_, timeout_ns, [&](std::int64_t now) {
     switch (state_.load(std::memory_order_acquire)) {
       case hal::CanErrorState::down:
         rx_errors_.fetch_add(1U, std::memory_order_relaxed);
-        return hal::IoStatus::no_device;
+        return detail::ScriptStep::done(hal::IoStatus::no_device);
       case hal::CanErrorState::bus_off:
         rx_errors_.fetch_add(1U, std::memory_order_relaxed);
-        return hal::IoStatus::io_error;
+        return detail::ScriptStep::done(hal::IoStatus::io_error);
       case hal::CanErrorState::active:
       case hal::CanErrorState::warning:
       case hal::CanErrorState::passive:
         break;
     }
-    const hal::CanFrame* next = rx_.front();
-    if (next != nullptr && !hal::is_valid_can_frame(*next)) {
+    for (const hal::CanFrame* next = rx_.front(); next != nullptr && !hal::is_valid_can_frame(*next); next = rx_.front()) {
       bad_frames_.fetch_add(1U, std::memory_order_relaxed);
       rx_.pop();
-      continue;
     }
-    if (next != nullptr && next->t_ns <= now) {
-      out = *next;
-      rx_.pop();
-      rx_frames_.fetch_add(1U, std::memory_order_relaxed);
-      return hal::IoStatus::ok;
-    }
-    if (next == nullptr || next->t_ns > deadline) {
-      clock_.sleep_until_ns(deadline);
-      return hal::IoStatus::timeout;
-    }
-    clock_.sleep_until_ns(next->t_ns);
-    now = clock_.now_ns();
-  }
+    return detail::take_due_front(rx_, now, out, rx_frames_);
+  });
 }
 
 hal::CanErrorState FakeCanBus::error_state() const {

@@ -1,7 +1,7 @@
 #include "vio/drivers/fake_gpio_edges.hpp"
 
+#include "scripted_wait.hpp"
 #include "take_one.hpp"
-#include "vio/drivers/detail/deadline.hpp"
 
 namespace vio::drivers {
 
@@ -26,28 +26,14 @@ hal::IoStatus FakeGpioEdges::wait(hal::GpioEdge& out, std::int64_t timeout_ns) {
     read_errors_.fetch_add(1U, std::memory_order_relaxed);
     return hal::IoStatus::io_error;
   }
-  std::int64_t now = clock_.now_ns();
-  const std::int64_t deadline = detail::deadline_ns(now, timeout_ns);
-  for (;;) {
-    const hal::GpioEdge* next = script_.front();
-    if (next != nullptr && next->t_ns <= now) {
-      if (detail::take_one(drops_pending_)) {
-        dropped_.fetch_add(1U, std::memory_order_relaxed);
-        script_.pop();
-        continue;
-      }
-      out = *next;
+  return detail::wait_for_script(clock_, timeout_ns, [&](std::int64_t now) {
+    for (const hal::GpioEdge* next = script_.front(); next != nullptr && next->t_ns <= now && detail::take_one(drops_pending_);
+         next = script_.front()) {
+      dropped_.fetch_add(1U, std::memory_order_relaxed);
       script_.pop();
-      edges_.fetch_add(1U, std::memory_order_relaxed);
-      return hal::IoStatus::ok;
     }
-    if (next == nullptr || next->t_ns > deadline) {
-      clock_.sleep_until_ns(deadline);
-      return hal::IoStatus::timeout;
-    }
-    clock_.sleep_until_ns(next->t_ns);
-    now = clock_.now_ns();
-  }
+    return detail::take_due_front(script_, now, out, edges_);
+  });
 }
 
 hal::GpioEdgesStats FakeGpioEdges::stats() const {

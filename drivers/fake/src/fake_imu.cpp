@@ -5,8 +5,8 @@
 #include <string>
 #include <utility>
 
+#include "scripted_wait.hpp"
 #include "take_one.hpp"
-#include "vio/drivers/detail/deadline.hpp"
 
 namespace vio::drivers {
 namespace {
@@ -108,9 +108,7 @@ hal::IoStatus FakeImu::read(std::span<hal::ImuSample> out, std::size_t& n_out,
     return hal::IoStatus::io_error;
   }
 
-  std::int64_t now = clock_.now_ns();
-  const std::int64_t deadline = detail::deadline_ns(now, timeout_ns);
-  for (;;) {
+  return detail::wait_for_script(clock_, timeout_ns, [&](std::int64_t now) {
     // Hand over every sample that is due, up to the span's size.
     while (n_out < out.size() && (have_pending_ || load_next()) && pending_.t_ns <= now) {
       have_pending_ = false;
@@ -124,18 +122,13 @@ hal::IoStatus FakeImu::read(std::span<hal::ImuSample> out, std::size_t& n_out,
     }
     if (n_out > 0) {
       samples_.fetch_add(n_out, std::memory_order_relaxed);
-      return hal::IoStatus::ok;
+      return detail::ScriptStep::done(hal::IoStatus::ok);
     }
     if (!have_pending_) {
-      return hal::IoStatus::end_of_stream;
+      return detail::ScriptStep::done(hal::IoStatus::end_of_stream);
     }
-    if (pending_.t_ns > deadline) {
-      clock_.sleep_until_ns(deadline);
-      return hal::IoStatus::timeout;
-    }
-    clock_.sleep_until_ns(pending_.t_ns);
-    now = clock_.now_ns();
-  }
+    return detail::ScriptStep::wait_until(pending_.t_ns);
+  });
 }
 
 hal::ImuStats FakeImu::stats() const {

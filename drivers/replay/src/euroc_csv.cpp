@@ -72,24 +72,76 @@ Fields<N> split(std::string_view line) {
   return out;
 }
 
-// Walks the text line by line, calling `row(fields, line_no)` for each data line (not blank, not
-// starting with '#'). Checks field count and timestamp order; `parse_row` fills a Row from fields.
+// The data lines of a CSV text (not blank, not starting with '#'), trimmed, with 1-based line numbers.
+// Copyable, so a parser can look ahead without moving.
+class DataLines {
+ public:
+  explicit DataLines(std::string_view text) : text_(text) {}
+  bool next(std::string_view& line, std::size_t& line_no) {
+    while (pos_ < text_.size()) {
+      const std::size_t nl = text_.find('\n', pos_);
+      const std::string_view raw = text_.substr(pos_, nl == std::string_view::npos ? text_.size() - pos_ : nl - pos_);
+      pos_ = nl == std::string_view::npos ? text_.size() : nl + 1;
+      ++line_no_;
+      const std::string_view trimmed = trim(raw);
+      if (trimmed.empty() || trimmed.front() == '#') continue;
+      line = trimmed;
+      line_no = line_no_;
+      return true;
+    }
+    return false;
+  }
+
+ private:
+  std::string_view text_;
+  std::size_t pos_ = 0;
+  std::size_t line_no_ = 0;
+};
+
+// The timestamp of a data line, if its first field is one.
+bool leading_timestamp(std::string_view line, int64_t& t_ns) {
+  return parse_int64(trim(line.substr(0, line.find(','))), t_ns) && t_ns >= 0;
+}
+
+// Row t_ns (about to be accepted after `last`, if any) is a forward outlier when the next two data
+// lines both lie between the last accepted stamp and t_ns (see EurocCsvReport in the header).
+// Returns the message describing it, or an empty string.
+std::string forward_outlier(DataLines ahead, std::string_view file, std::size_t line_no, int64_t t_ns, bool has_last,
+                            int64_t last_t_ns, std::size_t last_line) {
+  const auto between = [&](int64_t t) { return t < t_ns && (!has_last || t > last_t_ns); };
+  std::string_view line;
+  std::size_t n1 = 0, n2 = 0;
+  int64_t t1 = 0, t2 = 0;
+  if (!ahead.next(line, n1) || !leading_timestamp(line, t1) || !between(t1)) return {};
+  if (!ahead.next(line, n2) || !leading_timestamp(line, t2) || !between(t2)) return {};
+  std::string what = where(file, line_no) + "timestamp " + std::to_string(t_ns) + " jumps ahead of the rows after it (" +
+                     std::to_string(t1) + " on line " + std::to_string(n1) + ", " + std::to_string(t2) + " on line " +
+                     std::to_string(n2) + ")";
+  if (has_last) {
+    what += ", " + std::to_string(t_ns - last_t_ns) + " ns after " + std::to_string(last_t_ns) + " on line " +
+            std::to_string(last_line);
+  }
+  return what + "; expected strictly increasing timestamps";
+}
+
+// Walks the data lines, checking field count and timestamp order; `parse_row` fills a Row from the
+// fields. Rows with a bad timestamp order are rejected or skipped as options.on_bad_timestamp says.
 template <std::size_t N, typename Row, typename ParseRow>
 std::vector<Row> parse_rows(std::string_view text, std::string_view file, std::string_view expected_fields,
                             const EurocCsvOptions& options, EurocCsvReport& report, ParseRow parse_row) {
   std::vector<Row> rows;
-  std::size_t line_no = 0;
   std::size_t last_line = 0;
   int64_t last_t_ns = 0;
-  std::size_t pos = 0;
-  while (pos < text.size()) {
-    const std::size_t nl = text.find('\n', pos);
-    const std::string_view raw = text.substr(pos, nl == std::string_view::npos ? text.size() - pos : nl - pos);
-    pos = nl == std::string_view::npos ? text.size() : nl + 1;
-    ++line_no;
-    const std::string_view line = trim(raw);
-    if (line.empty() || line.front() == '#') continue;
-
+  DataLines lines(text);
+  std::string_view line;
+  std::size_t line_no = 0;
+  const auto skip_or_throw = [&](const std::string& what, std::size_t& counter) {
+    if (options.on_bad_timestamp == EurocBadTimestamp::reject) throw EurocFormatError(what);
+    ++counter;
+    report.skipped_before_row.push_back(rows.size());
+    report.warn(what + " (row skipped)");
+  };
+  while (lines.next(line, line_no)) {
     const Fields<N> fields = split<N>(line);
     if (fields.count != N) {
       throw EurocFormatError(where(file, line_no) + "found " + std::to_string(fields.count) +
@@ -101,7 +153,8 @@ std::vector<Row> parse_rows(std::string_view text, std::string_view file, std::s
       throw EurocFormatError(where(file, line_no) + "timestamp " + quoted(fields.f[0]) +
                              " is not valid; expected a non-negative integer number of nanoseconds");
     }
-    if (last_line != 0 && t_ns <= last_t_ns) {
+    const bool has_last = last_line != 0;
+    if (has_last && t_ns <= last_t_ns) {
       const bool duplicate = t_ns == last_t_ns;
       const std::string what = where(file, line_no) +
                                (duplicate ? "duplicate timestamp " + std::to_string(t_ns) + " (also on line " +
@@ -110,9 +163,12 @@ std::vector<Row> parse_rows(std::string_view text, std::string_view file, std::s
                                                 std::to_string(last_t_ns) + " on line " +
                                                 std::to_string(last_line)) +
                                "; expected strictly increasing timestamps";
-      if (!options.skip_out_of_order_rows) throw EurocFormatError(what);
-      ++(duplicate ? report.skipped_duplicate : report.skipped_non_monotonic);
-      report.warn(what + " (row skipped)");
+      skip_or_throw(what, duplicate ? report.skipped_duplicate : report.skipped_non_monotonic);
+      continue;
+    }
+    if (const std::string jump = forward_outlier(lines, file, line_no, t_ns, has_last, last_t_ns, last_line);
+        !jump.empty()) {
+      skip_or_throw(jump, report.skipped_forward_jump);
       continue;
     }
     Row row;

@@ -62,12 +62,12 @@ void EurocWriter::open_stream(Stream& s, const fs::path& csv, std::string_view h
   append(s, std::string(header) + "\n");
 }
 
-void EurocWriter::check_order(const Stream& s, int64_t t_ns) {
+void EurocWriter::check_order(const Stream& s, int64_t t_ns) const {
   if (t_ns < 0) {
     throw EurocFormatError("'" + s.csv.string() + "': timestamp " + std::to_string(t_ns) +
                            " is negative; expected a non-negative number of nanoseconds");
   }
-  if (s.last_t_ns && t_ns <= *s.last_t_ns) {
+  if (!options_.allow_unordered_timestamps && s.last_t_ns && t_ns <= *s.last_t_ns) {
     throw EurocFormatError("'" + s.csv.string() + "': timestamp " + std::to_string(t_ns) + " is not after the last one (" +
                            std::to_string(*s.last_t_ns) + "); expected strictly increasing timestamps");
   }
@@ -79,12 +79,14 @@ void EurocWriter::append(Stream& s, const std::string& line) {
   }
 }
 
-std::unique_ptr<EurocWriter> EurocWriter::create(const fs::path& folder, const EurocWriterLayout& layout) {
+std::unique_ptr<EurocWriter> EurocWriter::create(const fs::path& folder, const EurocWriterLayout& layout,
+                                                 const EurocWriterOptions& options) {
   if (layout.cameras.empty()) {
     throw EurocFormatError("dataset '" + folder.string() + "': writer layout has no camera; expected at least cam0");
   }
   std::unique_ptr<EurocWriter> w(new EurocWriter());
   w->mav0_ = folder / "mav0";
+  w->options_ = options;
   std::error_code ec;
   if (fs::exists(w->mav0_ / "imu0" / "data.csv", ec) || fs::exists(w->mav0_ / "cam0" / "data.csv", ec)) {
     throw EurocFormatError("dataset '" + folder.string() +
@@ -159,8 +161,13 @@ void EurocWriter::write_image(std::size_t camera, int64_t t_ns, const cv::Mat& i
   if (!cv::imencode(".png", image, png)) {
     throw EurocFormatError("'" + s.csv.string() + "': PNG encoding failed for " + std::to_string(t_ns));
   }
-  const std::string name = std::to_string(t_ns) + ".png";
-  const fs::path final_path = s.csv.parent_path() / "data" / name;
+  std::string name = std::to_string(t_ns) + ".png";
+  fs::path final_path = s.csv.parent_path() / "data" / name;
+  std::error_code ec;
+  if (options_.allow_unordered_timestamps && fs::exists(final_path, ec)) {
+    name = std::to_string(t_ns) + "-" + std::to_string(s.rows) + ".png";  // a repeated stamp keeps both images
+    final_path = s.csv.parent_path() / "data" / name;
+  }
   const fs::path tmp_path = s.csv.parent_path() / "data" / (name + ".tmp");
   write_whole_file(tmp_path, png.data(), png.size());
   if (::rename(tmp_path.c_str(), final_path.c_str()) != 0) {
@@ -168,6 +175,7 @@ void EurocWriter::write_image(std::size_t camera, int64_t t_ns, const cv::Mat& i
   }
   append(s, format_euroc_image_row(EurocImageRow{t_ns, name}));
   s.last_t_ns = t_ns;
+  ++s.rows;
 }
 
 void EurocWriter::sync() {

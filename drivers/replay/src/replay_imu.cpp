@@ -26,6 +26,19 @@ void ReplayImu::publish_complete() {
   clock_.publish_imu_complete(next_ < rows.size() ? rows[next_].t_ns - 1 : ReplayClock::kInfinity);
 }
 
+void ReplayImu::count_skipped_rows() {
+  // A skipped row placed before accepted row p is passed once rows 0..p have been handed out, or at
+  // the end of the stream.
+  const auto& skipped = dataset_->imu_csv_report().skipped_before_row;
+  const std::size_t rows = dataset_->imu().size();
+  std::size_t n = 0;
+  while (skipped_next_ < skipped.size() && (skipped[skipped_next_] < next_ || next_ >= rows)) {
+    ++skipped_next_;
+    ++n;
+  }
+  if (n > 0) rejected_.fetch_add(n, std::memory_order_relaxed);
+}
+
 hal::IoStatus ReplayImu::start() {
   clock_.anchor(replay_start_ns(*dataset_));
   publish_complete();
@@ -45,7 +58,10 @@ hal::IoStatus ReplayImu::read(std::span<hal::ImuSample> out, std::size_t& n_out,
   const auto& rows = dataset_->imu();
   const int64_t deadline = rt::monotonic_now_ns() + std::max<int64_t>(timeout_ns, 0);
   for (;;) {
-    if (next_ >= rows.size()) return hal::IoStatus::end_of_stream;
+    if (next_ >= rows.size()) {
+      count_skipped_rows();
+      return hal::IoStatus::end_of_stream;
+    }
     const int64_t limit = clock_.max_speed() ? clock_.imu_limit_ns() : clock_.now_ns();
     std::size_t n = 0;
     while (n < out.size() && next_ + n < rows.size() && rows[next_ + n].t_ns <= limit) {
@@ -61,6 +77,7 @@ hal::IoStatus ReplayImu::read(std::span<hal::ImuSample> out, std::size_t& n_out,
     if (n > 0) {
       next_ += n;
       n_out = n;
+      count_skipped_rows();
       samples_.fetch_add(n, std::memory_order_relaxed);
       clock_.note_delivered(out[n - 1].t_ns);
       publish_complete();
@@ -76,6 +93,7 @@ hal::IoStatus ReplayImu::read(std::span<hal::ImuSample> out, std::size_t& n_out,
 hal::ImuStats ReplayImu::stats() const {
   hal::ImuStats s;
   s.samples = samples_.load(std::memory_order_relaxed);
+  s.rejected = rejected_.load(std::memory_order_relaxed);
   return s;
 }
 

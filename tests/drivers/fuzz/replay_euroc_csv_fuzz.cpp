@@ -30,6 +30,11 @@ void imu(std::string_view text, const EurocCsvOptions& opt) {
   EurocCsvReport report;
   const auto rows = parse_euroc_imu_csv(text, "imu0/data.csv", opt, report);
   check_increasing(rows);
+  // Every skipped row is counted once and placed among the accepted rows.
+  check(report.rows_accepted == rows.size() && report.skipped_before_row.size() == report.skipped());
+  for (std::size_t k = 0; k < report.skipped_before_row.size(); ++k) {
+    check(report.skipped_before_row[k] <= rows.size() && (k == 0 || report.skipped_before_row[k] >= report.skipped_before_row[k - 1]));
+  }
   std::string again;
   for (const auto& r : rows) {
     for (std::size_t a = 0; a < 3; ++a) check(std::isfinite(r.gyro_rps[a]) && std::isfinite(r.accel_mps2[a]));
@@ -70,7 +75,7 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   if (size == 0) return 0;
   const std::string_view text(reinterpret_cast<const char*>(data + 1), size - 1);
   EurocCsvOptions opt;
-  opt.skip_out_of_order_rows = (data[0] & 0x10U) != 0;
+  opt.on_bad_timestamp = (data[0] & 0x10U) != 0 ? EurocBadTimestamp::skip : EurocBadTimestamp::reject;
   try {
     switch (data[0] % 3U) {
       case 0: imu(text, opt); break;

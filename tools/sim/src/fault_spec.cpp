@@ -9,7 +9,7 @@
 namespace vio::tools {
 namespace {
 
-constexpr std::string_view kKeys = "drop, dark, black, saturate, freeze, imu_gap, jitter_ms, dup_ts, imu_saturate";
+constexpr std::string_view kKeys = "drop, dark, black, saturate, freeze, imu_gap, jitter_ms, dup_ts, ooo_ts, jump_ts, imu_saturate";
 
 [[noreturn]] void fail(std::string_view item, const std::string& problem, std::string_view expected) {
   throw std::invalid_argument("--faults: '" + std::string(item) + "': " + problem + "; expected " + std::string(expected));
@@ -44,7 +44,7 @@ TimeRange parse_range(std::string_view item, std::string_view value) {
 
 bool FaultSpec::empty() const {
   return drop == 0.0 && dark.empty() && black.empty() && saturate.empty() && freeze.empty() && imu_gap.empty() &&
-         imu_saturate.empty() && jitter_ms == 0.0 && dup_ts == 0.0;
+         imu_saturate.empty() && jitter_ms == 0.0 && !has_timestamp_faults();
 }
 
 bool in_any(const std::vector<TimeRange>& ranges, double t_s) {
@@ -72,6 +72,10 @@ FaultSpec parse_fault_spec(std::string_view spec) {
       f.drop = parse_fraction(item, value);
     } else if (key == "dup_ts") {
       f.dup_ts = parse_fraction(item, value);
+    } else if (key == "ooo_ts") {
+      f.ooo_ts = parse_fraction(item, value);
+    } else if (key == "jump_ts") {
+      f.jump_ts = parse_fraction(item, value);
     } else if (key == "jitter_ms") {
       if (!parse_number(value, f.jitter_ms) || f.jitter_ms < 0.0) fail(item, "bad value", "a non-negative number of milliseconds, e.g. 2");
     } else if (key == "dark") {

@@ -18,7 +18,7 @@ constexpr std::string_view kUsage =
     "  --trajectory  TUM (t x y z qx qy qz qw) or EuRoC state csv; default: --profile corridor\n"
     "  --duration    seconds to simulate (default: the whole file, 60 s for a profile)\n"
     "  --faults      e.g. drop=0.1,dark=30-35,black=12-12.5,saturate=40-41,freeze=50-52,\n"
-    "                imu_gap=20-20.1,jitter_ms=2,dup_ts=0.01,imu_saturate=60-60.2\n";
+    "                imu_gap=20-20.1,jitter_ms=2,dup_ts=0.01,ooo_ts=0.01,jump_ts=0.001,imu_saturate=60-60.2\n";
 
 struct UsageError : std::runtime_error {
   using std::runtime_error::runtime_error;

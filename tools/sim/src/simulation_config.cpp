@@ -1,9 +1,13 @@
 #include "vio/tools/sim/simulation_config.hpp"
 
+#include <algorithm>
 #include <cmath>
+#include <functional>
 #include <fstream>
 #include <sstream>
 #include <stdexcept>
+#include <utility>
+#include <vector>
 
 #include <Eigen/Geometry>
 #include <yaml-cpp/yaml.h>
@@ -49,43 +53,79 @@ Eigen::Vector3d get_vec3(const YAML::Node& n, std::string_view file, const std::
   return {get_double(n[0], file, key), get_double(n[1], file, key), get_double(n[2], file, key)};
 }
 
+// One key of a config section and how its YAML value is applied (`full` is "section.key").
+struct Setting {
+  std::string_view key;
+  std::function<void(const YAML::Node&, const std::string& full)> apply;
+};
+
+void apply_section(const YAML::Node& body, std::string_view file, const std::string& section,
+                   const std::vector<Setting>& settings) {
+  for (const auto& kv : body) {
+    const std::string key = kv.first.as<std::string>();
+    const std::string full = section + "." + key;
+    const auto it = std::find_if(settings.begin(), settings.end(), [&](const Setting& s) { return s.key == key; });
+    if (it == settings.end()) {
+      std::string keys;
+      for (const Setting& s : settings) keys += (keys.empty() ? "" : ", ") + std::string(s.key);
+      bad(file, full, "one of " + keys);
+    }
+    it->apply(kv.second, full);
+  }
+}
+
 }  // namespace
 
-core::CameraCalibration euroc_cam0_calibration() {
+namespace {
+
+// An EuRoC VI-sensor camera (MT9M034, 752x480, 20 Hz, radtan) from its Kalibr intrinsics [px],
+// distortion and row-major T_BS (body <- camera).
+core::CameraCalibration euroc_camera(const char* name, const double (&fx_fy_cx_cy)[4], const double (&radtan)[4],
+                                     const double (&T_B_S)[12]) {
   core::CameraCalibration c;
-  c.name = "cam0";
+  c.name = name;
   c.model = core::CameraModelType::kPinholeRadtan;
   c.width_px = 752;
   c.height_px = 480;
-  c.fx_px = 458.654;
-  c.fy_px = 457.296;
-  c.cx_px = 367.215;
-  c.cy_px = 248.375;
-  c.distortion = {-0.28340811, 0.07395907, 0.00019359, 1.76187114e-05};
-  const double T[12] = {0.0148655429818, -0.999880929698, 0.00414029679422, -0.0216401454975,
-                        0.999557249008,  0.0149672133247, 0.025715529948,   -0.064676986768,
-                        -0.0257744366974, 0.00375618835797, 0.999660727178, 0.00981073058949};
-  c.T_i_c = from_row_major(T);
+  c.fx_px = fx_fy_cx_cy[0];
+  c.fy_px = fx_fy_cx_cy[1];
+  c.cx_px = fx_fy_cx_cy[2];
+  c.cy_px = fx_fy_cx_cy[3];
+  c.distortion = {radtan[0], radtan[1], radtan[2], radtan[3]};
+  c.T_i_c = from_row_major(T_B_S);
   c.rate_hz = 20.0;
   return c;
 }
 
+}  // namespace
+
+// EuRoC mav0/cam0/sensor.yaml and mav0/cam1/sensor.yaml (Burri et al., IJRR 2016).
+core::CameraCalibration euroc_cam0_calibration() {
+  const double T[12] = {0.0148655429818, -0.999880929698, 0.00414029679422, -0.0216401454975,
+                        0.999557249008,  0.0149672133247, 0.025715529948,   -0.064676986768,
+                        -0.0257744366974, 0.00375618835797, 0.999660727178, 0.00981073058949};
+  return euroc_camera("cam0", {458.654, 457.296, 367.215, 248.375}, {-0.28340811, 0.07395907, 0.00019359, 1.76187114e-05},
+                      T);
+}
+
 core::CameraCalibration euroc_cam1_calibration() {
-  core::CameraCalibration c;
-  c.name = "cam1";
-  c.model = core::CameraModelType::kPinholeRadtan;
-  c.width_px = 752;
-  c.height_px = 480;
-  c.fx_px = 457.587;
-  c.fy_px = 456.134;
-  c.cx_px = 379.999;
-  c.cy_px = 255.238;
-  c.distortion = {-0.28368365, 0.07451284, -0.00010473, -3.55590700e-05};
   const double T[12] = {0.0125552670891, -0.999755099723, 0.0182237714554, -0.0198435579556,
                         0.999598781151,  0.0130119051815, 0.0251588363115, 0.0453689425024,
                         -0.0253898008918, 0.0179005838253, 0.999517347078, 0.00786212447038};
-  c.T_i_c = from_row_major(T);
-  c.rate_hz = 20.0;
+  return euroc_camera("cam1", {457.587, 456.134, 379.999, 255.238}, {-0.28368365, 0.07451284, -0.00010473, -3.55590700e-05},
+                      T);
+}
+
+core::CameraCalibration downscaled_camera(const core::CameraCalibration& full, int factor) {
+  if (factor < 1) throw std::invalid_argument("downscaled_camera: factor " + std::to_string(factor) + "; expected >= 1");
+  const double f = static_cast<double>(factor);
+  core::CameraCalibration c = full;
+  c.width_px = full.width_px / factor;
+  c.height_px = full.height_px / factor;
+  c.fx_px /= f;
+  c.fy_px /= f;
+  c.cx_px = (c.cx_px + 0.5) / f - 0.5;
+  c.cy_px = (c.cy_px + 0.5) / f - 0.5;
   return c;
 }
 
@@ -110,69 +150,90 @@ void apply_config_text(std::string_view yaml_text, std::string_view file, Simula
   }
   if (root.IsNull()) return;
   if (!root.IsMap()) bad(file, "(top level)", "a map with sections imu, camera, spline, scene");
+
+  // Key tables: the documented keys (simulation_config.hpp) and what each sets; an unknown key's error
+  // lists the section's keys from the same table.
+  const auto number = [file](std::string_view key, double& dst, double scale = 1.0) {
+    return Setting{key, [file, &dst, scale](const YAML::Node& v, const std::string& full) {
+                     dst = get_double(v, file, full) * scale;
+                   }};
+  };
+  const auto flag = [file](std::string_view key, bool& dst) {
+    return Setting{key, [file, &dst](const YAML::Node& v, const std::string& full) { dst = get_bool(v, file, full); }};
+  };
+  const auto vec3 = [file](std::string_view key, Eigen::Vector3d& dst) {
+    return Setting{key, [file, &dst](const YAML::Node& v, const std::string& full) { dst = get_vec3(v, file, full); }};
+  };
+  const auto custom = [](std::string_view key, std::function<void(const YAML::Node&, const std::string&)> apply) {
+    return Setting{key, std::move(apply)};
+  };
+  const std::vector<Setting> imu = {
+      number("rate_hz", c.imu.rate_hz),
+      number("gyroscope_noise_density", c.imu.gyro_noise_density),
+      number("gyroscope_random_walk", c.imu.gyro_random_walk),
+      number("accelerometer_noise_density", c.imu.accel_noise_density),
+      number("accelerometer_random_walk", c.imu.accel_random_walk),
+      vec3("initial_gyro_bias", c.initial_gyro_bias_rps),
+      vec3("initial_accel_bias", c.initial_accel_bias_mps2)};
+  const std::vector<Setting> camera = {
+      number("rate_hz", c.camera_rate_hz),
+      number("exposure_ms", c.photometric.exposure_s, 1e-3),
+      custom("stereo_baseline_m",
+             [&c, file](const YAML::Node& v, const std::string& full) {
+               // cam1 = cam0 translated along cam0's x axis (a rectified rig of that baseline).
+               const double b = get_double(v, file, full);
+               if (!(b > 0.0)) bad(file, full, "a positive baseline in metres");
+               core::CameraCalibration cam1 = c.cameras.at(0);
+               cam1.name = "cam1";
+               Eigen::Isometry3d T_c0_c1 = Eigen::Isometry3d::Identity();
+               T_c0_c1.translation() = Eigen::Vector3d(b, 0.0, 0.0);
+               cam1.T_i_c = c.cameras.at(0).T_i_c * T_c0_c1;
+               c.cameras.at(1) = cam1;
+             }),
+      custom("motion_blur_max_subframes",
+             [&c, file](const YAML::Node& v, const std::string& full) {
+               const double n = get_double(v, file, full);
+               if (n < 1.0 || n > 64.0 || n != std::floor(n)) bad(file, full, "an integer in [1, 64] (1 = no motion blur)");
+               c.photometric.blur_max_subframes = static_cast<int>(n);
+             }),
+      number("vignetting", c.photometric.vignetting),
+      number("read_noise_dn", c.photometric.read_noise_dn),
+      number("shot_noise_gain", c.photometric.shot_noise_gain),
+      number("illumination_amplitude", c.photometric.illumination_amplitude),
+      flag("noise", c.photometric.noise)};
+  const std::vector<Setting> spline = {number("knot_spacing_s", c.knot_spacing_s),
+                                       number("smoothing_half_window_s", c.smoothing_half_window_s)};
+
   for (const auto& section : root) {
     const std::string name = section.first.as<std::string>();
     const YAML::Node& body = section.second;
     if (!body.IsMap()) bad(file, name, "a map of settings");
-    for (const auto& kv : body) {
-      const std::string key = kv.first.as<std::string>();
-      const std::string full = name + "." + key;
-      const YAML::Node& v = kv.second;
-      if (name == "imu") {
-        if (key == "rate_hz") c.imu.rate_hz = get_double(v, file, full);
-        else if (key == "gyroscope_noise_density") c.imu.gyro_noise_density = get_double(v, file, full);
-        else if (key == "gyroscope_random_walk") c.imu.gyro_random_walk = get_double(v, file, full);
-        else if (key == "accelerometer_noise_density") c.imu.accel_noise_density = get_double(v, file, full);
-        else if (key == "accelerometer_random_walk") c.imu.accel_random_walk = get_double(v, file, full);
-        else if (key == "initial_gyro_bias") c.initial_gyro_bias_rps = get_vec3(v, file, full);
-        else if (key == "initial_accel_bias") c.initial_accel_bias_mps2 = get_vec3(v, file, full);
-        else bad(file, full, "one of rate_hz, gyroscope_noise_density, gyroscope_random_walk, accelerometer_noise_density, "
-                             "accelerometer_random_walk, initial_gyro_bias, initial_accel_bias");
-      } else if (name == "camera") {
-        if (key == "rate_hz") c.camera_rate_hz = get_double(v, file, full);
-        else if (key == "exposure_ms") c.photometric.exposure_s = get_double(v, file, full) * 1e-3;
-        else if (key == "stereo_baseline_m") {
-          // cam1 = cam0 translated along cam0's x axis (a rectified rig of that baseline).
-          const double b = get_double(v, file, full);
-          if (!(b > 0.0)) bad(file, full, "a positive baseline in metres");
-          core::CameraCalibration cam1 = c.cameras.at(0);
-          cam1.name = "cam1";
-          Eigen::Isometry3d T_c0_c1 = Eigen::Isometry3d::Identity();
-          T_c0_c1.translation() = Eigen::Vector3d(b, 0.0, 0.0);
-          cam1.T_i_c = c.cameras.at(0).T_i_c * T_c0_c1;
-          c.cameras.at(1) = cam1;
-        } else if (key == "motion_blur_max_subframes") {
-          const double n = get_double(v, file, full);
-          if (n < 1.0 || n > 64.0 || n != std::floor(n)) bad(file, full, "an integer in [1, 64] (1 = no motion blur)");
-          c.photometric.blur_max_subframes = static_cast<int>(n);
-        } else if (key == "vignetting") c.photometric.vignetting = get_double(v, file, full);
-        else if (key == "read_noise_dn") c.photometric.read_noise_dn = get_double(v, file, full);
-        else if (key == "shot_noise_gain") c.photometric.shot_noise_gain = get_double(v, file, full);
-        else if (key == "illumination_amplitude") c.photometric.illumination_amplitude = get_double(v, file, full);
-        else if (key == "noise") c.photometric.noise = get_bool(v, file, full);
-        else bad(file, full, "one of rate_hz, exposure_ms, stereo_baseline_m, motion_blur_max_subframes, vignetting, "
-                             "read_noise_dn, shot_noise_gain, illumination_amplitude, noise");
-      } else if (name == "spline") {
-        if (key == "knot_spacing_s") c.knot_spacing_s = get_double(v, file, full);
-        else if (key == "smoothing_half_window_s") c.smoothing_half_window_s = get_double(v, file, full);
-        else bad(file, full, "one of knot_spacing_s, smoothing_half_window_s");
-      } else if (name == "scene") {
-        if (!c.layout) c.layout = SceneLayout{};
-        if (key == "indoor") c.layout->indoor = get_bool(v, file, full);
-        else if (key == "wall_margin_m") c.layout->wall_margin_m = get_double(v, file, full);
-        else if (key == "box_density_per_m2") c.layout->box_density_per_m2 = get_double(v, file, full);
-        else if (key == "box_clearance_m") c.layout->box_clearance_m = get_double(v, file, full);
-        else if (key == "texture_images") {
-          if (!v.IsSequence()) bad(file, full, "a list of image file names");
-          c.layout->texture_images.clear();
-          for (const auto& item : v) {
-            if (!item.IsScalar()) bad(file, full, "a list of image file names");
-            c.layout->texture_images.push_back(item.as<std::string>());
-          }
-        } else bad(file, full, "one of indoor, wall_margin_m, box_density_per_m2, box_clearance_m, texture_images");
-      } else {
-        bad(file, name, "a section named imu, camera, spline or scene");
-      }
+    if (name == "imu") {
+      apply_section(body, file, name, imu);
+    } else if (name == "camera") {
+      apply_section(body, file, name, camera);
+    } else if (name == "spline") {
+      apply_section(body, file, name, spline);
+    } else if (name == "scene") {
+      if (body.size() == 0) continue;
+      if (!c.layout) c.layout = SceneLayout{};
+      SceneLayout& l = *c.layout;
+      const std::vector<Setting> scene = {
+          flag("indoor", l.indoor),
+          number("wall_margin_m", l.wall_margin_m),
+          number("box_density_per_m2", l.box_density_per_m2),
+          number("box_clearance_m", l.box_clearance_m),
+          custom("texture_images", [&l, file](const YAML::Node& v, const std::string& full) {
+            if (!v.IsSequence()) bad(file, full, "a list of image file names");
+            l.texture_images.clear();
+            for (const auto& item : v) {
+              if (!item.IsScalar()) bad(file, full, "a list of image file names");
+              l.texture_images.push_back(item.as<std::string>());
+            }
+          })};
+      apply_section(body, file, name, scene);
+    } else {
+      bad(file, name, "a section named imu, camera, spline or scene");
     }
   }
 }

@@ -5,6 +5,7 @@
 #include <ctime>
 #include <cmath>
 #include <numbers>
+#include <optional>
 #include <stdexcept>
 
 #include "vio/core/camera/camera_model.hpp"
@@ -18,6 +19,9 @@ namespace {
 
 // Independent random streams (see derive_seed).
 constexpr uint64_t kStreamImu = 1, kStreamFaults = 2, kStreamScene = 3, kStreamProfile = 4, kStreamImage = 5;
+// ooo_ts / jump_ts draws: a stream of their own, so that adding them changes no other random choice
+// (image streams are kStreamImage + 16 k, never 6).
+constexpr uint64_t kStreamTimestampFaults = 6;
 constexpr double kProfileDefaultDurationS = 60.0;
 constexpr int64_t kProfileEpochNs = 1'000'000'000;  // profiles start at t = 1 s
 
@@ -65,7 +69,9 @@ EurocDatasetSink::EurocDatasetSink(const std::filesystem::path& folder, const Si
   layout.imu.accelerometer_noise_density = config.imu.accel_noise_density;
   layout.imu.accelerometer_random_walk = config.imu.accel_random_walk;
   layout.groundtruth = true;
-  writer_ = drivers::EurocWriter::create(folder, layout);
+  drivers::EurocWriterOptions options;
+  options.allow_unordered_timestamps = config.faults.has_timestamp_faults();  // faulty on purpose
+  writer_ = drivers::EurocWriter::create(folder, layout, options);
 }
 
 Simulator::Simulator(SimulationConfig config) : config_(std::move(config)) {
@@ -136,7 +142,17 @@ SimulationStats Simulator::run(DatasetSink& sink) {
   // --- IMU and ground truth -------------------------------------------------------------------
   ImuNoiseGenerator noise(config_.imu, derive_seed(config_.seed, kStreamImu), config_.initial_gyro_bias_rps,
                           config_.initial_accel_bias_mps2);
+  GaussianRng stamp_rng(derive_seed(config_.seed, kStreamTimestampFaults));
+  const auto imu_row_written = [&](int64_t t) { return t <= t_end_ns_ && !in_any(faults.imu_gap, rel_s(t)); };
+  const auto write_imu = [&](const drivers::EurocImuRow& row) {
+    const auto t_out = Clock::now();
+    sink.imu(row);
+    st.output_s += seconds_since(t_out);
+    ++st.imu_rows;
+  };
   int64_t last_imu_t = -1;
+  int clean_rows_before = 0;  // rows written with their true stamp since the last timestamp fault
+  std::optional<drivers::EurocImuRow> held;  // ooo_ts: written after the next row
   std::size_t imu_index = 0;
   for (int64_t t = t_begin_ns_; t <= t_end_ns_; t += imu_period_ns_, ++imu_index) {
     const BodyState s = spline_->evaluate(t);
@@ -152,8 +168,10 @@ SimulationStats Simulator::run(DatasetSink& sink) {
     ++st.groundtruth_rows;
 
     ImuReading r = noise.corrupt(ideal_imu_reading(s));
-    // One draw per row whatever the spec, so that faults never shift other random choices.
+    // One draw per row and fault whatever the spec, so that faults never shift other random choices.
     const bool dup = fault_rng.uniform() < faults.dup_ts;
+    const bool ooo = stamp_rng.uniform() < faults.ooo_ts;
+    const bool jump = stamp_rng.uniform() < faults.jump_ts;
     const double ts = rel_s(t);
     if (in_any(faults.imu_gap, ts)) continue;
     if (in_any(faults.imu_saturate, ts)) {
@@ -166,16 +184,35 @@ SimulationStats Simulator::run(DatasetSink& sink) {
       r.accel_mps2[k] = std::clamp(r.accel_mps2[k], -kAccelFullScaleMps2, kAccelFullScaleMps2);
     }
     drivers::EurocImuRow row;
-    // dup_ts: the stamp of the previous row (+1 ns: EurocWriter accepts strictly increasing stamps only).
-    row.t_ns = (dup && last_imu_t >= 0) ? last_imu_t + 1 : t;
+    row.t_ns = t;
     row.gyro_rps = {r.gyro_rps.x(), r.gyro_rps.y(), r.gyro_rps.z()};
     row.accel_mps2 = {r.accel_mps2.x(), r.accel_mps2.y(), r.accel_mps2.z()};
-    const auto t_out = Clock::now();
-    sink.imu(row);
-    st.output_s += seconds_since(t_out);
+    // Timestamp faults only as isolated events (see fault_spec.hpp), so each is one reader event.
+    const bool may_fault = !held && clean_rows_before >= 2 && imu_row_written(t + imu_period_ns_) &&
+                           imu_row_written(t + 2 * imu_period_ns_);
+    if (may_fault && dup && last_imu_t >= 0) {
+      row.t_ns = last_imu_t;  // the stamp of the previous row: a true duplicate
+      ++st.imu_dup_ts;
+    } else if (may_fault && ooo) {
+      held = row;
+      ++st.imu_ooo_ts;
+      clean_rows_before = 0;
+      continue;
+    } else if (may_fault && jump) {
+      row.t_ns = t + kTimestampJumpNs;
+      ++st.imu_jump_ts;
+    }
+    const bool faulty = row.t_ns != t;
+    write_imu(row);
     last_imu_t = row.t_ns;
-    ++st.imu_rows;
+    if (held) {
+      write_imu(*held);  // the row before, written after this one
+      last_imu_t = held->t_ns;
+      held.reset();
+    }
+    clean_rows_before = faulty ? 0 : clean_rows_before + 1;
   }
+  if (held) write_imu(*held);
 
   // --- Cameras --------------------------------------------------------------------------------
   const std::size_t n_cams = renderers_.size();

@@ -1,8 +1,13 @@
 #pragma once
 // A bounded single-producer/single-consumer FIFO for the fakes' scripted queues (a test thread
 // scripts, the code under test consumes). Storage is allocated once in the constructor.
-// Kept private to drivers/fake so the fakes do not depend on rt/ queues still being written;
-// it can give way to rt::SpscRing once that exists.
+//
+// Why not rt::SpscRing: its capacity is a compile-time power of two with the slots inside the
+// object, while the fakes' capacity is a constructor argument that tests choose per case — a few
+// slots to provoke would_block / rx_overruns on a full queue, thousands to hold every CAN frame of a
+// replay (FakeCanBus(clock, 16384)). One compile-time size would either make the full-queue tests
+// impossible or put megabytes into every fake; a runtime size the fakes' interfaces already promise
+// (any capacity > 0, not only powers of two) needs this small ring.
 
 #include <atomic>
 #include <cstddef>

@@ -2,9 +2,10 @@
 // Parsers for the EuRoC/ASL data.csv files. Tolerant of what real recordings contain: CRLF line
 // ends, spaces around fields, `#` header/comment lines and blank lines anywhere. Strict about what
 // would silently corrupt a replay: wrong field count, non-numeric or non-finite values, and
-// timestamps that do not increase strictly. Every error is an EurocFormatError whose message is
+// timestamps that do not increase strictly (rejected, or skipped and counted: EurocBadTimestamp). Every error is an EurocFormatError whose message is
 // "<file>:<line>: <what was found>; expected <what>".
 #include <cstddef>
+#include <cstdint>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -13,19 +14,35 @@
 
 namespace vio::drivers {
 
-struct EurocCsvOptions {
-  // false (default): a duplicate or decreasing timestamp is an error.
-  // true: such rows are skipped and counted in EurocCsvReport (fault-injection replays want both).
-  bool skip_out_of_order_rows = false;
+// What a reader does with a row whose timestamp breaks the strict order a replay needs: equal to the
+// last accepted one (duplicate), earlier (out of order), or a single forward outlier (a stamp that
+// jumps ahead of the rows around it; see below).
+enum class EurocBadTimestamp : std::uint8_t {
+  reject,  // default: the first such row is an EurocFormatError naming the file and line
+  skip,    // the row is skipped and counted in EurocCsvReport, so a faulty recording can be replayed
 };
 
+struct EurocCsvOptions {
+  EurocBadTimestamp on_bad_timestamp = EurocBadTimestamp::reject;
+};
+
+// Forward outlier: row k whose stamp is later than both following rows while those two are still
+// after the last accepted row (t_last < t_k+1, t_k+2 < t_k). Dropping row k alone restores the
+// order; keeping it would make every row until time catches up with it look out of order. A swap of
+// two neighbours (t_k+2 > t_k) is not an outlier: its later row is skipped as out of order instead.
+// A lasting forward step of the clock cannot be told from a gap in the data and is left alone.
 struct EurocCsvReport {
   std::size_t rows_accepted = 0;
   std::size_t skipped_duplicate = 0;       // timestamp equal to the last accepted one
   std::size_t skipped_non_monotonic = 0;   // timestamp earlier than the last accepted one
+  std::size_t skipped_forward_jump = 0;    // a single forward outlier (see above)
+  // For each skipped row, in file order, the number of rows accepted before it (non-decreasing), so
+  // a replay can count the skipped rows as it passes them.
+  std::vector<std::size_t> skipped_before_row;
   std::vector<std::string> warnings;       // one per skipped row, capped at kMaxWarnings
   static constexpr std::size_t kMaxWarnings = 100;
   void warn(std::string message);
+  std::size_t skipped() const { return skipped_duplicate + skipped_non_monotonic + skipped_forward_jump; }
 };
 
 // `file_name` is used in messages only (e.g. "mav0/imu0/data.csv").

@@ -22,7 +22,10 @@
 namespace vio::drivers {
 
 struct EurocDatasetOptions {
-  EurocCsvOptions csv;  // applies to every data.csv of the dataset
+  // Applies to every data.csv of the dataset. csv.on_bad_timestamp = EurocBadTimestamp::skip opens a
+  // recording with duplicate / out-of-order / jumping stamps (e.g. vio-sim --faults dup_ts,ooo_ts,
+  // jump_ts); the skipped rows are in imu_csv_report() / csv_report() and ReplayImu's stats().rejected.
+  EurocCsvOptions csv;
 };
 
 enum class EurocImageDecode {

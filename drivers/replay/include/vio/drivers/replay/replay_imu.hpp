@@ -5,6 +5,9 @@
 // 56 bytes per sample: 1 h at 200 Hz is 40 MB), so read() does no I/O and allocates nothing.
 // Paced mode hands out every sample whose time is due; a consumer that falls behind gets the
 // backlog in later reads (no FIFO overflow is simulated, so IMU replay is always lossless).
+// Rows the reader skipped for their timestamps (EurocBadTimestamp::skip: a faulty recording) are
+// counted in stats().rejected as the replay passes their place in the file, as a driver counts the
+// samples it discards; seq stays the index among the accepted rows (a skipped row is not a loss).
 #include <atomic>
 #include <cstddef>
 #include <cstdint>
@@ -35,12 +38,15 @@ class ReplayImu final : public hal::Imu {
 
  private:
   void publish_complete();
+  void count_skipped_rows();
 
   std::shared_ptr<const EurocDataset> dataset_;
   ReplayClock& clock_;
   std::atomic<bool> running_{false};
   std::size_t next_ = 0;  // next row to hand out (reader thread only)
+  std::size_t skipped_next_ = 0;  // next entry of imu_csv_report().skipped_before_row (reader thread)
   std::atomic<uint64_t> samples_{0};
+  std::atomic<uint64_t> rejected_{0};
 };
 
 }  // namespace vio::drivers

@@ -10,11 +10,19 @@
 //   imu_gap=A-B     no IMU rows in [A, B]
 //   jitter_ms=J     camera stamps get uniform noise in [-J, J] ms (clamped to keep them increasing);
 //                   the image is still rendered at the true time
-//   dup_ts=F        each IMU row repeats the previous row's stamp with probability F (see README:
-//                   written 1 ns after it, because EurocWriter requires strictly increasing stamps)
+//   dup_ts=F        an IMU row repeats the previous row's stamp with probability F (a true duplicate)
+//   ooo_ts=F        an IMU row is written after the next one with probability F (out of order)
+//   jump_ts=F       an IMU row's stamp jumps kTimestampJumpNs ahead with probability F (a single
+//                   forward outlier; the rows after it carry their true stamps again)
+//                   The three timestamp faults are isolated events, so a reader can count them: a row
+//                   gets one only when the two rows before it are clean, the two after it are written
+//                   and outside any imu_gap; the row swapped by ooo_ts stays clean. The dataset is
+//                   written with EurocWriterOptions::allow_unordered_timestamps, and EurocDataset
+//                   rejects it unless opened with EurocBadTimestamp::skip.
 //   imu_saturate=A-B  IMU readings in [A, B] hit full scale (a shock): gyro +-kGyroFullScaleRps,
 //                   accel +-kAccelFullScaleMps2, sign alternating per sample
 // All random choices use the seed, so the same seed and spec give the same faults.
+#include <cstdint>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -30,14 +38,20 @@ struct TimeRange {
 // ADIS16448 full-scale ranges (datasheet rev. C, table 1): +-1000 deg/s, +-18 g.
 inline constexpr double kGyroFullScaleRps = 17.453292519943295;
 inline constexpr double kAccelFullScaleMps2 = 18.0 * 9.80665;
+// Size of a jump_ts outlier: far beyond any sampling jitter (50 IMU periods at 200 Hz).
+inline constexpr int64_t kTimestampJumpNs = 250'000'000;
 
 struct FaultSpec {
   double drop = 0.0;
   std::vector<TimeRange> dark, black, saturate, freeze, imu_gap, imu_saturate;
   double jitter_ms = 0.0;
   double dup_ts = 0.0;
+  double ooo_ts = 0.0;
+  double jump_ts = 0.0;
 
   bool empty() const;
+  // True when the spec asks for duplicate, out-of-order or jumping IMU stamps.
+  bool has_timestamp_faults() const { return dup_ts > 0.0 || ooo_ts > 0.0 || jump_ts > 0.0; }
 };
 
 bool in_any(const std::vector<TimeRange>& ranges, double t_s);

@@ -44,6 +44,10 @@ struct SimulationConfig {
 SimulationConfig default_simulation_config();
 core::CameraCalibration euroc_cam0_calibration();
 core::CameraCalibration euroc_cam1_calibration();
+// `full` at 1/factor of its resolution, the same lens: focal lengths / factor, pixel centres kept
+// (c' = (c + 0.5) / factor - 0.5). Fast fault and dataset tests render e.g. EuRoC's 752x480 at 188x120.
+// Throws std::invalid_argument for factor < 1.
+core::CameraCalibration downscaled_camera(const core::CameraCalibration& full, int factor);
 
 // Applies a YAML config file on top of `config`. Accepted keys (all optional):
 //   imu:    rate_hz, gyroscope_noise_density, gyroscope_random_walk, accelerometer_noise_density,

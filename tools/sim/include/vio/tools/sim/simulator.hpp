@@ -61,6 +61,9 @@ struct SimulationStats {
   std::size_t groundtruth_rows = 0;
   std::size_t frames_written = 0;   // images written, all cameras
   std::size_t frames_dropped = 0;   // camera instants dropped by the `drop` fault
+  std::size_t imu_dup_ts = 0;       // IMU rows written with the previous row's stamp (dup_ts)
+  std::size_t imu_ooo_ts = 0;       // IMU rows written after the next row (ooo_ts)
+  std::size_t imu_jump_ts = 0;      // IMU rows stamped kTimestampJumpNs ahead (jump_ts)
   std::size_t renders = 0;          // single-pose renders (sub-frames included), all cameras
   std::size_t rendered_frames = 0;  // frames produced by rendering (not frozen/black), all cameras
   // CPU seconds (single-threaded run) per stage, and the wall time of the whole run.

@@ -2,6 +2,12 @@
 // SO(3) exponential and logarithm maps on Hamilton quaternions (Sola, "Quaternion kinematics for the
 // error-state Kalman filter", 2017, eqs. 101 and 105), with the small-angle series where the closed
 // form loses precision. Used by the spline and by the tests' IMU re-integration.
+//
+// Why not vio_core/imu/so3.hpp: its maps work on rotation matrices (Rodrigues, and Log through
+// Eigen's matrix-to-quaternion conversion). Routing the spline's quaternions through them changes
+// the simulated signals in the last bits (measured: 588 of 601 IMU rows of a 3 s V1_02 run differ,
+// by up to 1.1e-14), so the same seed would no longer give the same bytes as before. These two
+// functions can move into vio_core (as quaternion overloads) unchanged; until then they stay here.
 #include <cmath>
 
 #include <Eigen/Core>
@@ -31,12 +37,6 @@ inline Eigen::Vector3d so3_log(const Eigen::Quaterniond& q_in) {
   const double s = v.norm();
   if (s < 1e-12) return 2.0 * v / q.w();  // atan2(s, w)/s -> 1/w
   return (2.0 * std::atan2(s, q.w()) / s) * v;
-}
-
-inline Eigen::Matrix3d skew(const Eigen::Vector3d& v) {
-  Eigen::Matrix3d m;
-  m << 0.0, -v.z(), v.y(), v.z(), 0.0, -v.x(), -v.y(), v.x(), 0.0;
-  return m;
 }
 
 }  // namespace vio::tools
