@@ -9,14 +9,22 @@ namespace vio::firmware {
 const char* cli_usage() {
   return "usage: vio-firmware --replay DIR [--config FILE] [--speed 1|N|max] [--trajectory-out F.tum]\n"
          "                    [--can-log F.log] [--stats-out F.json] [--quiet]\n"
+         "       vio-firmware --config FILE [--stats-out F.json] [--quiet]      (live sensors)\n"
+         "       vio-firmware --check-config FILE\n"
          "  --replay DIR        replay a EuRoC/ASL dataset (DIR holds mav0/) through the real-time pipeline\n"
-         "  --config FILE       YAML board configuration (not supported by this build yet; a replay takes\n"
-         "                      its calibration from the dataset's sensor.yaml files)\n"
+         "  --config FILE       YAML board configuration (docs/config.md; examples in\n"
+         "                      /usr/share/doc/vio-firmware/examples). In a replay its calibration, when\n"
+         "                      given, replaces the dataset's sensor.yaml; threads, CAN ids and rates apply\n"
+         "  --check-config FILE validate FILE, print the resolved configuration and exit\n"
          "  --speed S           1 = real time (default), N = N times faster, max = as fast as possible\n"
          "  --trajectory-out F  write every published pose as TUM lines (t x y z qx qy qz qw)\n"
          "  --can-log F         write the CAN frames in candump -l format\n"
          "  --stats-out F       write run statistics as one JSON object at exit\n"
-         "  --quiet             print only errors\n";
+         "  --quiet             print only errors\n"
+         "signals: SIGTERM/SIGINT stop cleanly (flush, statistics, exit 0); SIGUSR1 writes the statistics\n"
+         "         now. Under systemd (Type=notify) it sends READY, WATCHDOG pings and STOPPING.\n"
+         "exit codes: 0 ok, 2 bad arguments, 3 unreadable input, 4 a driver did not start,\n"
+         "            5 an output could not be written, 6 invalid configuration (nothing was touched)\n";
 }
 
 CliParse parse_cli(const std::vector<std::string>& args) {
@@ -41,6 +49,7 @@ CliParse parse_cli(const std::vector<std::string>& args) {
     std::string speed;
     if (a == "--replay") target = &o.replay_dir;
     else if (a == "--config") target = &o.config_file;
+    else if (a == "--check-config") target = &o.check_config;
     else if (a == "--trajectory-out") target = &o.trajectory_out;
     else if (a == "--can-log") target = &o.can_log;
     else if (a == "--stats-out") target = &o.stats_out;
@@ -62,8 +71,13 @@ CliParse parse_cli(const std::vector<std::string>& args) {
       }
     }
   }
-  if (o.replay_dir.empty()) {
-    return fail("no input: give --replay DIR (live sensors come with the board configuration)");
+  if (!o.check_config.empty()) {
+    if (!o.replay_dir.empty()) return fail("--check-config runs nothing: give it alone, without --replay");
+    r.options = o;
+    return r;
+  }
+  if (o.replay_dir.empty() && o.config_file.empty()) {
+    return fail("no input: give --replay DIR, or --config FILE for the live sensors it names");
   }
   r.options = o;
   return r;

@@ -2,6 +2,7 @@
 // Command line of vio-firmware. The flags are a contract other scripts rely on:
 //   vio-firmware --replay DIR [--config FILE] [--speed 1|N|max] [--trajectory-out F.tum]
 //                [--can-log F.log] [--stats-out F.json]
+//   vio-firmware --check-config FILE     (validate, print the resolved configuration, exit 0 or 6)
 #include <optional>
 #include <string>
 #include <vector>
@@ -10,7 +11,8 @@ namespace vio::firmware {
 
 struct CliOptions {
   std::string replay_dir;      // EuRoC/ASL dataset to replay (hardware-in-loop)
-  std::string config_file;     // YAML config; optional for a replay
+  std::string config_file;     // YAML board configuration; optional for a replay
+  std::string check_config;    // --check-config FILE: validate and print, run nothing
   double speed = 1.0;          // multiple of real time; 0 = as fast as the pipeline goes ("max")
   std::string trajectory_out;  // TUM file of every published pose
   std::string can_log;         // candump -l log of what would go on the bus
@@ -21,7 +23,7 @@ struct CliOptions {
 struct CliParse {
   std::optional<CliOptions> options;  // empty on error or --help
   std::string message;                // the error, or the usage text for --help
-  int exit_code = 0;                  // 0 for --help, 2 for a usage error
+  int exit_code = 0;                  // 0 for --help, 2 (kExitUsage) for a usage error
 };
 
 CliParse parse_cli(const std::vector<std::string>& args);

@@ -2,7 +2,9 @@
 
 #include <sys/resource.h>
 
+#include <cerrno>
 #include <cstdio>
+#include <cstring>
 #include <sstream>
 
 namespace vio::firmware {
@@ -123,6 +125,24 @@ std::string to_summary(const RunStats& s) {
   for (const auto& t : p.thread_cpu) o << ' ' << t.name << ' ' << num(t.cpu_s) << " s;";
   o << "\npeak RSS " << num(s.peak_rss_mb) << " MB\n";
   return o.str();
+}
+
+std::string write_file_atomically(const std::string& path, const std::string& text) {
+  const std::string tmp = path + ".tmp";
+  std::FILE* f = std::fopen(tmp.c_str(), "w");
+  if (f == nullptr) return "cannot create '" + tmp + "': " + std::strerror(errno);
+  const bool wrote = std::fwrite(text.data(), 1, text.size(), f) == text.size();
+  const bool closed = std::fclose(f) == 0;
+  if (!wrote || !closed) {
+    std::remove(tmp.c_str());
+    return "writing '" + tmp + "' failed";
+  }
+  if (std::rename(tmp.c_str(), path.c_str()) != 0) {
+    const std::string err = std::strerror(errno);
+    std::remove(tmp.c_str());
+    return "cannot rename '" + tmp + "' to '" + path + "': " + err;
+  }
+  return {};
 }
 
 }  // namespace vio::firmware

@@ -27,5 +27,8 @@ struct RunStats {
 void fill_process_figures(RunStats& s);
 std::string to_json(const RunStats& s);
 std::string to_summary(const RunStats& s);
+// Writes text to path through path + ".tmp" and rename(), so a reader (a script polling the file
+// after SIGUSR1) never sees half an object. Returns an empty string or the error.
+std::string write_file_atomically(const std::string& path, const std::string& text);
 
 }  // namespace vio::firmware

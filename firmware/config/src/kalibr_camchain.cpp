@@ -3,6 +3,7 @@
 #include <cmath>
 #include <cstdio>
 
+#include "kalibr_nodes.hpp"
 #include "yaml_reader.hpp"
 
 namespace vio::firmware {
@@ -26,15 +27,18 @@ bool is_camera_key(const std::string& k) {
   return true;
 }
 
-KalibrCamera read_camera(const detail::YamlReader& rd, const YAML::Node& root, std::size_t index,
-                         const KalibrCamera* previous) {
-  const std::string name = "cam" + std::to_string(index);
-  const YAML::Node cam = rd.child(root, "", name, true);
+// prefix: key path of the camchain mapping ("" for a file of its own, e.g. "calibration.camchain"
+// when it is inline in the board configuration).
+KalibrCamera read_camera(const detail::YamlReader& rd, const YAML::Node& root, const std::string& prefix,
+                         std::size_t index, const KalibrCamera* previous) {
+  const std::string key = "cam" + std::to_string(index);
+  const std::string name = join_key(prefix, key);
+  const YAML::Node cam = rd.child(root, prefix, key, true);
   if (!rd.is_map(cam)) rd.fail(name, cam, "expected a mapping of camera parameters");
 
   KalibrCamera out;
   core::CameraCalibration& c = out.calibration;
-  c.name = name;
+  c.name = key;
 
   const std::string model_path = join_key(name, "camera_model");
   const YAML::Node model = rd.child(cam, name, "camera_model", true);
@@ -80,7 +84,7 @@ KalibrCamera read_camera(const detail::YamlReader& rd, const YAML::Node& root, s
       std::snprintf(buf, sizeof buf,
                     "disagrees with T_cam_imu of %s and cam%zu by %.3g rad and %.3g m, expected at most %.0e rad "
                     "and %.0e m",
-                    name.c_str(), index - 1, angle_rad, dist_m, kChainRotationTolerance_rad,
+                    key.c_str(), index - 1, angle_rad, dist_m, kChainRotationTolerance_rad,
                     kChainTranslationTolerance_m);
       rd.fail(chain_path, chain, buf);
     }
@@ -98,29 +102,36 @@ core::StereoRig KalibrCamchain::stereo_rig() const {
   return core::StereoRig{cameras[0].calibration, cameras[1].calibration};
 }
 
-KalibrCamchain parse_kalibr_camchain(std::string_view yaml_text, const std::string& source_name) {
-  const detail::YamlReader rd(source_name);
-  const YAML::Node root = rd.load(yaml_text);
+namespace detail {
 
+KalibrCamchain read_kalibr_camchain(const YamlReader& rd, const YAML::Node& root, const std::string& prefix) {
+  if (!rd.is_map(root)) rd.fail(prefix, root, "expected a mapping of cameras cam0, cam1, ...");
   std::size_t camera_keys = 0;
   for (const auto& kv : root) {
     if (kv.first.IsScalar() && is_camera_key(kv.first.Scalar())) ++camera_keys;
   }
-  if (camera_keys == 0) rd.fail("cam0", root, "required key is missing (no camN entries in the camchain)");
+  if (camera_keys == 0) rd.fail(join_key(prefix, "cam0"), root, "required key is missing (no camN entries in the camchain)");
   if (camera_keys > kMaxCameras) {
-    rd.fail("", root, "expected at most " + std::to_string(kMaxCameras) + " cameras, got " + std::to_string(camera_keys));
+    rd.fail(prefix, root, "expected at most " + std::to_string(kMaxCameras) + " cameras, got " + std::to_string(camera_keys));
   }
 
   KalibrCamchain chain;
-  chain.source = source_name;
+  chain.source = rd.file();
   for (std::size_t i = 0; i < camera_keys; ++i) {
-    const std::string name = "cam" + std::to_string(i);
-    if (!rd.child(root, "", name, false).IsDefined()) {
-      rd.fail(name, root, "camera keys must run cam0, cam1, ... without gaps; " + name + " is missing");
+    const std::string key = "cam" + std::to_string(i);
+    if (!rd.child(root, prefix, key, false).IsDefined()) {
+      rd.fail(join_key(prefix, key), root, "camera keys must run cam0, cam1, ... without gaps; " + key + " is missing");
     }
-    chain.cameras.push_back(read_camera(rd, root, i, i == 0 ? nullptr : &chain.cameras.back()));
+    chain.cameras.push_back(read_camera(rd, root, prefix, i, i == 0 ? nullptr : &chain.cameras.back()));
   }
   return chain;
+}
+
+}  // namespace detail
+
+KalibrCamchain parse_kalibr_camchain(std::string_view yaml_text, const std::string& source_name) {
+  const detail::YamlReader rd(source_name);
+  return detail::read_kalibr_camchain(rd, rd.load(yaml_text), "");
 }
 
 KalibrCamchain load_kalibr_camchain(const std::filesystem::path& file) {

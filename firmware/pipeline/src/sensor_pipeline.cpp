@@ -139,6 +139,7 @@ void SensorPipeline::publisher_main(rt::StopToken stop) {
   if (!wait_for_go(stop)) return;
   const SteadyStateScope steady(config_.steady_state_hook);
   while (!stop.stop_requested()) {
+    loops_[3].fetch_add(1, std::memory_order_relaxed);
     const bool imu_done = imu_done_.load(std::memory_order_acquire);
     QueuedImu* q = rings_->publish.front();
     if (q == nullptr) {
@@ -147,11 +148,22 @@ void SensorPipeline::publisher_main(rt::StopToken stop) {
       rt::sleep_for_ns(kPublisherIdleNs);
       continue;
     }
+    // A replay at maximum speed has no clock to keep the publisher behind the estimator, and an
+    // unthrottled publisher runs seconds of sensor time ahead of it, pairing samples with states
+    // (and statuses) from long before them. Lossless mode therefore waits until the estimator has
+    // taken a later sample (so every frame up to this one is in), as on the board where the only
+    // lag is the estimator's processing time.
+    if (config_.lossless && estimator_imu_t_ns_.load(std::memory_order_acquire) <= q->sample.t_ns &&
+        !estimator_drained_.load(std::memory_order_acquire)) {
+      rt::sleep_for_ns(kPublisherIdleNs);
+      continue;
+    }
     publisher_->on_imu(q->sample, q->read_mono_ns);
     imu_published_.fetch_add(1, std::memory_order_relaxed);
     rings_->publish.pop();
   }
   publisher_done_.store(true, std::memory_order_release);
+  exited_[3].store(true, std::memory_order_release);
   cpu_ns_[3].store(rt::thread_cpu_time_ns(), std::memory_order_relaxed);
 }
 
@@ -160,6 +172,7 @@ void SensorPipeline::imu_main(rt::StopToken stop) {
   std::array<hal::ImuSample, 64> batch{};
   const SteadyStateScope steady(config_.steady_state_hook);
   while (!stop.stop_requested()) {
+    loops_[1].fetch_add(1, std::memory_order_relaxed);
     std::size_t n = 0;
     const hal::IoStatus s = imu_.read(std::span<hal::ImuSample>(batch), n, kReadTimeoutNs);
     if (s == hal::IoStatus::end_of_stream) break;
@@ -176,6 +189,7 @@ void SensorPipeline::imu_main(rt::StopToken stop) {
     }
   }
   imu_done_.store(true, std::memory_order_release);
+  exited_[1].store(true, std::memory_order_release);
   cpu_ns_[1].store(rt::thread_cpu_time_ns(), std::memory_order_relaxed);
 }
 
@@ -183,6 +197,7 @@ void SensorPipeline::camera_main(rt::StopToken stop) {
   if (!wait_for_go(stop)) return;
   const SteadyStateScope steady(config_.steady_state_hook);
   while (!stop.stop_requested()) {
+    loops_[2].fetch_add(1, std::memory_order_relaxed);
     QueuedFrame q;
     const hal::IoStatus s = camera_.acquire(q.frame, kReadTimeoutNs);
     if (s == hal::IoStatus::end_of_stream) break;
@@ -202,6 +217,7 @@ void SensorPipeline::camera_main(rt::StopToken stop) {
     }
   }
   camera_done_.store(true, std::memory_order_release);
+  exited_[2].store(true, std::memory_order_release);
   cpu_ns_[2].store(rt::thread_cpu_time_ns(), std::memory_order_relaxed);
 }
 
@@ -215,6 +231,7 @@ void SensorPipeline::estimator_main(rt::StopToken stop) {
   if (!wait_for_go(stop)) return;
   const SteadyStateScope steady(config_.steady_state_hook);
   while (!stop.stop_requested()) {
+    loops_[0].fetch_add(1, std::memory_order_relaxed);
     bool progressed = false;
     // Read the done flags before looking at the rings: a reader sets its flag after its last push.
     const bool imu_done = imu_done_.load(std::memory_order_acquire);
@@ -230,6 +247,7 @@ void SensorPipeline::estimator_main(rt::StopToken stop) {
         last_imu_t_ns = s->t_ns;
         sink_.on_imu(*s);
         imu_processed_.fetch_add(1, std::memory_order_relaxed);
+        estimator_imu_t_ns_.store(last_imu_t_ns, std::memory_order_release);
       }
       rings_->imu.pop();
       progressed = true;
@@ -250,6 +268,9 @@ void SensorPipeline::estimator_main(rt::StopToken stop) {
       progressed = true;
     }
     if (!progressed) {
+      if (imu_done && camera_done && rings_->imu.empty() && rings_->frames.empty()) {
+        estimator_drained_.store(true, std::memory_order_release);
+      }
       if (imu_done && camera_done && rings_->imu.empty() && rings_->frames.empty() &&
           publisher_done_.load(std::memory_order_acquire)) {
         finished_.store(true, std::memory_order_release);
@@ -258,6 +279,7 @@ void SensorPipeline::estimator_main(rt::StopToken stop) {
       rt::sleep_for_ns(kIdleBackoffNs);
     }
   }
+  exited_[0].store(true, std::memory_order_release);
   cpu_ns_[0].store(rt::thread_cpu_time_ns(), std::memory_order_relaxed);
 }
 
@@ -282,6 +304,18 @@ SensorPipelineStats SensorPipeline::stats() const {
   }
   for (const auto& t : threads_) s.thread_reports.push_back(t.report().to_string());
   return s;
+}
+
+std::vector<ThreadProgress> SensorPipeline::progress() const {
+  std::vector<ThreadProgress> out;
+  if (threads_.empty()) return out;
+  const std::string* names[4] = {&config_.estimator_thread.name, &config_.imu_thread.name, &config_.camera_thread.name,
+                                 &config_.publisher_thread.name};
+  for (std::size_t k = 0; k < 4; ++k) {
+    if (k == 3 && publisher_ == nullptr) continue;
+    out.push_back({*names[k], loops_[k].load(std::memory_order_relaxed), exited_[k].load(std::memory_order_acquire)});
+  }
+  return out;
 }
 
 }  // namespace vio::firmware

@@ -3,7 +3,9 @@
 // (e.g. "cam0.intrinsics") and, when the YAML parser knows it, the line; then what was expected.
 //
 // Rules shared by all readers:
-//  * Numbers must be finite; unknown keys are ignored; a key given twice is an error.
+//  * Numbers must be finite; a key given twice is an error. Unknown keys are ignored by the
+//    calibration readers (Kalibr and EuRoC files carry keys of other tools) but are an error in the
+//    board configuration (firmware_config.hpp), where a typo must not pass silently.
 //  * 4x4 transforms: bottom row [0 0 0 1] (to 1e-9) and a rotation block with det > 0 and
 //    max |R^T R - I| <= 1e-3. Within that tolerance the block is replaced by the nearest rotation
 //    (SVD, R = U V^T): printed files carry 1e-12 (Kalibr, EuRoC) to ~1e-5 (hand copies rounded to

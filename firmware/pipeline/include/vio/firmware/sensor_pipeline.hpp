@@ -40,6 +40,16 @@ struct ThreadCpu {
   double cpu_s = 0.0;
 };
 
+// Liveness of one pipeline thread, for the health thread's systemd watchdog: loops counts the
+// iterations of its steady-state loop, idle ones included (a thread that cycles is not hung; one
+// stuck in a driver call or a spin does not count up), exited says it left the loop (its source
+// ended or stop() was called), after which a still counter is no fault.
+struct ThreadProgress {
+  std::string name;
+  std::uint64_t loops = 0;
+  bool exited = false;
+};
+
 struct SensorPipelineStats {
   std::uint64_t imu_in = 0;            // samples read from the driver
   std::uint64_t imu_dropped = 0;       // lost in the driver (sequence gaps) or at a full ring
@@ -72,6 +82,8 @@ class SensorPipeline {
   void stop();
 
   SensorPipelineStats stats() const;
+  // One entry per started thread (estimator, imu, camera, publisher); for a non-RT reader.
+  std::vector<ThreadProgress> progress() const;
   // CLOCK_MONOTONIC from a frame's acquire() to its hand-off to the sink (ring + merge wait).
   const rt::LatencyHistogram& frame_handoff_ns() const noexcept { return frame_handoff_ns_; }
   // Time the sink spent in on_frame().
@@ -106,6 +118,12 @@ class SensorPipeline {
   std::atomic<std::uint64_t> frames_processed_{0}, imu_processed_{0}, out_of_order_{0};
   std::atomic<std::uint64_t> imu_published_{0}, imu_publish_dropped_{0};
   std::atomic<std::int64_t> cpu_ns_[4]{};
+  // Per thread, indexed like cpu_ns_ (estimator, imu, camera, publisher).
+  std::atomic<std::uint64_t> loops_[4]{};
+  std::atomic<bool> exited_[4]{};
+  // Lossless mode: the estimator's progress, which the publisher does not overtake.
+  std::atomic<std::int64_t> estimator_imu_t_ns_{INT64_MIN};
+  std::atomic<bool> estimator_drained_{false};
   rt::LatencyHistogram frame_handoff_ns_;
   rt::LatencyHistogram frame_processing_ns_;
 };

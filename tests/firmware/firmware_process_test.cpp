@@ -1,0 +1,316 @@
+// The vio-firmware executable as systemd and scripts see it: run on the real EuRoC micro dataset at
+// real time, it says READY=1 and pings the watchdog on a NOTIFY_SOCKET the test owns, writes the
+// statistics on SIGUSR1 while running, and on SIGTERM/SIGINT stops, flushes and exits 0 with
+// STOPPING=1. Invalid configurations exit 6 before the dataset is opened; the configuration's CAN
+// settings reach the CAN log.
+#include <fcntl.h>
+#include <gtest/gtest.h>
+#include <poll.h>
+#include <signal.h>
+#include <spawn.h>
+#include <sys/socket.h>
+#include <sys/un.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <cstddef>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <regex>
+#include <sstream>
+#include <string>
+#include <thread>
+#include <vector>
+
+extern char** environ;
+
+namespace fs = std::filesystem;
+
+namespace {
+
+const fs::path kBinary = VIO_FIRMWARE_BIN;
+const fs::path kSourceDir = VIO_SOURCE_DIR;
+const fs::path kDataset = fs::path(VIO_SHARED_DATA_DIR) / "euroc_micro_v101";
+
+std::string read(const fs::path& p) {
+  std::ifstream in(p);
+  std::stringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+std::size_t count_lines(const fs::path& p) {
+  std::ifstream in(p);
+  std::size_t n = 0;
+  for (std::string line; std::getline(in, line);) ++n;
+  return n;
+}
+
+// The value of "key": <number> in a stats JSON, or -1.
+double json_number(const std::string& json, const std::string& key) {
+  std::smatch m;
+  if (!std::regex_search(json, m, std::regex("\"" + key + "\": ([0-9.eE+-]+)"))) return -1.0;
+  return std::stod(m[1].str());
+}
+
+class ScratchDir {
+ public:
+  ScratchDir() {
+    char tmpl[] = "/tmp/vio_process_test_XXXXXX";
+    const char* made = mkdtemp(tmpl);
+    dir_ = made != nullptr ? made : "/tmp";
+  }
+  ~ScratchDir() {
+    std::error_code ec;
+    fs::remove_all(dir_, ec);
+  }
+  ScratchDir(const ScratchDir&) = delete;
+  ScratchDir& operator=(const ScratchDir&) = delete;
+  fs::path operator/(const std::string& name) const { return dir_ / name; }
+
+ private:
+  fs::path dir_;
+};
+
+// An abstract datagram socket in the role of systemd's notify socket.
+class NotifySocket {
+ public:
+  NotifySocket() : name_("@vio/process_test/" + std::to_string(::getpid())) {
+    fd_ = ::socket(AF_UNIX, SOCK_DGRAM | SOCK_CLOEXEC, 0);
+    sockaddr_un addr{};
+    addr.sun_family = AF_UNIX;
+    std::memcpy(addr.sun_path, name_.data(), name_.size());
+    addr.sun_path[0] = '\0';
+    const auto len = static_cast<socklen_t>(offsetof(sockaddr_un, sun_path) + name_.size());
+    bound_ = ::bind(fd_, reinterpret_cast<const sockaddr*>(&addr), len) == 0;
+  }
+  ~NotifySocket() { ::close(fd_); }
+  NotifySocket(const NotifySocket&) = delete;
+  NotifySocket& operator=(const NotifySocket&) = delete;
+  const std::string& name() const { return name_; }
+  bool bound() const { return bound_; }
+  // Every message already queued (waits up to timeout_ms for the first), appended to `log`.
+  void drain(std::vector<std::string>& log, int timeout_ms) {
+    for (int wait = timeout_ms;; wait = 0) {
+      pollfd p{fd_, POLLIN, 0};
+      if (::poll(&p, 1, wait) != 1) return;
+      char buf[4096];
+      const ssize_t n = ::recv(fd_, buf, sizeof buf, 0);
+      if (n > 0) log.emplace_back(buf, static_cast<std::size_t>(n));
+    }
+  }
+  // Messages until one contains `what` (returned) or timeout_ms passed ("" then); all of them are
+  // appended to `log`.
+  std::string wait_for(const std::string& what, int timeout_ms, std::vector<std::string>& log) {
+    const auto end = std::chrono::steady_clock::now() + std::chrono::milliseconds(timeout_ms);
+    while (std::chrono::steady_clock::now() < end) {
+      pollfd p{fd_, POLLIN, 0};
+      const auto left = std::chrono::duration_cast<std::chrono::milliseconds>(end - std::chrono::steady_clock::now());
+      if (::poll(&p, 1, static_cast<int>(std::max<long long>(1, left.count()))) != 1) continue;
+      char buf[4096];
+      const ssize_t n = ::recv(fd_, buf, sizeof buf, 0);
+      if (n <= 0) continue;
+      log.emplace_back(buf, static_cast<std::size_t>(n));
+      if (log.back().find(what) != std::string::npos) return log.back();
+    }
+    return "";
+  }
+
+ private:
+  std::string name_;
+  int fd_ = -1;
+  bool bound_ = false;
+};
+
+// Starts vio-firmware with args and extra environment; stderr goes to err_file.
+pid_t spawn(const std::vector<std::string>& args, const std::vector<std::string>& extra_env, const fs::path& err_file) {
+  std::vector<std::string> argv_s{kBinary.string()};
+  argv_s.insert(argv_s.end(), args.begin(), args.end());
+  std::vector<char*> argv;
+  for (auto& a : argv_s) argv.push_back(a.data());
+  argv.push_back(nullptr);
+  std::vector<std::string> env_s(extra_env);
+  for (char** e = environ; *e != nullptr; ++e) {
+    const std::string kv = *e;
+    if (kv.rfind("NOTIFY_SOCKET=", 0) == 0 || kv.rfind("WATCHDOG_", 0) == 0) continue;
+    env_s.push_back(kv);
+  }
+  std::vector<char*> envp;
+  for (auto& e : env_s) envp.push_back(e.data());
+  envp.push_back(nullptr);
+  posix_spawn_file_actions_t fa;
+  posix_spawn_file_actions_init(&fa);
+  posix_spawn_file_actions_addopen(&fa, 1, "/dev/null", O_WRONLY, 0);
+  posix_spawn_file_actions_addopen(&fa, 2, err_file.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+  pid_t pid = -1;
+  const int rc = posix_spawn(&pid, argv[0], &fa, nullptr, argv.data(), envp.data());
+  posix_spawn_file_actions_destroy(&fa);
+  return rc == 0 ? pid : -1;
+}
+
+// Exit status after waiting up to timeout_ms; -1 if it did not exit (it is then killed), -2 if it
+// died by a signal.
+int wait_exit(pid_t pid, int timeout_ms) {
+  const auto end = std::chrono::steady_clock::now() + std::chrono::milliseconds(timeout_ms);
+  int status = 0;
+  while (std::chrono::steady_clock::now() < end) {
+    if (::waitpid(pid, &status, WNOHANG) == pid) return WIFEXITED(status) ? WEXITSTATUS(status) : -2;
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  }
+  ::kill(pid, SIGKILL);
+  ::waitpid(pid, &status, 0);
+  return -1;
+}
+
+int run_to_end(const std::vector<std::string>& args, const fs::path& err_file) {
+  const pid_t pid = spawn(args, {}, err_file);
+  return pid > 0 ? wait_exit(pid, 60'000) : -3;
+}
+
+bool skip_reason(std::string& why) {
+#ifdef VIO_CROSSCOMPILING
+  why = "cross build: the test would have to start an emulated child process";
+  return true;
+#else
+  if (!fs::exists(kDataset / "mav0")) {
+    why = "EuRoC micro dataset not found at " + kDataset.string() + " (shared data absent)";
+    return true;
+  }
+  return false;
+#endif
+}
+
+}  // namespace
+
+TEST(FirmwareProcess, SystemdNotifyUsr1StatsAndSigtermStop) {
+  std::string why;
+  if (skip_reason(why)) GTEST_SKIP() << why;
+  ScratchDir dir;
+  NotifySocket systemd;
+  ASSERT_TRUE(systemd.bound());
+  const fs::path stats = dir / "stats.json";
+  const fs::path tum = dir / "traj.tum";
+  const fs::path can = dir / "can.log";
+  // WatchdogSec=1 s: a ping every 0.5 s.
+  const pid_t pid = spawn({"--replay", kDataset.string(), "--speed", "1", "--stats-out", stats.string(), "--trajectory-out",
+                           tum.string(), "--can-log", can.string(), "--quiet"},
+                          {"NOTIFY_SOCKET=" + systemd.name(), "WATCHDOG_USEC=1000000"}, dir / "stderr.txt");
+  ASSERT_GT(pid, 0);
+  std::vector<std::string> log;
+  const std::string ready = systemd.wait_for("READY=1", 10'000, log);
+  ASSERT_NE(ready, "") << "no READY=1; stderr: " << read(dir / "stderr.txt");
+  EXPECT_NE(ready.find("STATUS=replaying"), std::string::npos) << ready;
+
+  // Watchdog pings while the threads run (3 in 1.7 s).
+  std::this_thread::sleep_for(std::chrono::milliseconds(1700));
+  systemd.drain(log, 100);
+  std::size_t pings = 0;
+  for (const auto& m : log) pings += m.find("WATCHDOG=1") != std::string::npos ? 1 : 0;
+  EXPECT_GE(pings, 2u);
+  EXPECT_LE(pings, 4u);  // half of WatchdogSec, not every loop
+  for (const auto& m : log) EXPECT_EQ(m.find("stalled"), std::string::npos) << m;
+
+  // SIGUSR1: the statistics appear while it runs.
+  EXPECT_FALSE(fs::exists(stats));
+  ASSERT_EQ(::kill(pid, SIGUSR1), 0);
+  for (int k = 0; k < 200 && !fs::exists(stats); ++k) std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  ASSERT_TRUE(fs::exists(stats)) << "no statistics after SIGUSR1";
+  const std::string live = read(stats);
+  const double imu_live = json_number(live, "imu_in");
+  EXPECT_GT(imu_live, 100.0) << live;  // > 0.5 s of 200 Hz
+  EXPECT_NE(live.find("\"latency_imu_to_can_us\""), std::string::npos);
+  EXPECT_EQ(::waitpid(pid, nullptr, WNOHANG), 0) << "SIGUSR1 must not stop it";
+
+  // SIGTERM: clean stop, flush, exit 0, STOPPING=1, final statistics.
+  std::this_thread::sleep_for(std::chrono::milliseconds(300));
+  ASSERT_EQ(::kill(pid, SIGTERM), 0);
+  EXPECT_EQ(wait_exit(pid, 10'000), 0) << read(dir / "stderr.txt");
+  EXPECT_NE(systemd.wait_for("STOPPING=1", 1000, log), "");
+  const std::string final_stats = read(stats);
+  const double imu_final = json_number(final_stats, "imu_in");
+  EXPECT_GT(imu_final, imu_live);
+  EXPECT_LT(imu_final, 29120.0);  // stopped early, not at the end of the dataset
+  EXPECT_EQ(json_number(final_stats, "imu_dropped"), 0.0);
+  // Every published epoch reached the trajectory file (flushed), and the CAN log holds at least the
+  // pose group (5 frames) of each.
+  const std::size_t tum_lines = count_lines(tum);
+  EXPECT_GT(tum_lines, 100u);
+  EXPECT_GE(static_cast<double>(tum_lines), json_number(final_stats, "poses_out"));
+  EXPECT_GE(count_lines(can), 5u * tum_lines);
+  EXPECT_FALSE(fs::exists(dir / "stats.json.tmp"));
+}
+
+TEST(FirmwareProcess, SigintStopsCleanly) {
+  std::string why;
+  if (skip_reason(why)) GTEST_SKIP() << why;
+  ScratchDir dir;
+  NotifySocket systemd;
+  const pid_t pid = spawn({"--replay", kDataset.string(), "--speed", "1", "--stats-out", (dir / "s.json").string(), "--quiet"},
+                          {"NOTIFY_SOCKET=" + systemd.name()}, dir / "stderr.txt");
+  ASSERT_GT(pid, 0);
+  std::vector<std::string> log;
+  ASSERT_NE(systemd.wait_for("READY=1", 10'000, log), "");
+  std::this_thread::sleep_for(std::chrono::milliseconds(300));
+  ASSERT_EQ(::kill(pid, SIGINT), 0);
+  EXPECT_EQ(wait_exit(pid, 10'000), 0) << read(dir / "stderr.txt");
+  EXPECT_GT(json_number(read(dir / "s.json"), "imu_in"), 0.0);
+}
+
+TEST(FirmwareProcess, InvalidConfigExitsSixBeforeOpeningTheDataset) {
+#ifdef VIO_CROSSCOMPILING
+  GTEST_SKIP() << "cross build";
+#endif
+  ScratchDir dir;
+  std::ofstream(dir / "bad.yaml") << "sensors: {camera: {driver: replay}, imu: {driver: replay}}\nthreads:\n  imu: {priority: 120}\n";
+  // The dataset does not exist: a config checked after opening it would exit 3.
+  EXPECT_EQ(run_to_end({"--config", (dir / "bad.yaml").string(), "--replay", (dir / "no-such-dataset").string()}, dir / "err.txt"), 6);
+  const std::string err = read(dir / "err.txt");
+  EXPECT_NE(err.find("'threads.imu.priority': expected a whole number in [0, 99], got 120"), std::string::npos) << err;
+  EXPECT_EQ(err.find("no-such-dataset"), std::string::npos) << err;
+
+  EXPECT_EQ(run_to_end({"--check-config", (dir / "bad.yaml").string()}, dir / "err2.txt"), 6);
+  EXPECT_EQ(run_to_end({"--check-config", (kSourceDir / "firmware/config/boards/replay-euroc.yaml").string()}, dir / "err3.txt"), 0);
+  EXPECT_EQ(run_to_end({"--check-config", (dir / "missing.yaml").string()}, dir / "err4.txt"), 6);
+  EXPECT_NE(read(dir / "err4.txt").find("missing.yaml: cannot read file"), std::string::npos);
+  // Live sensors are not in this build: a valid live configuration says so (driver exit code 4);
+  // a replay driver without --replay is a usage error (2).
+  const std::string calibration = "calibration: {camchain: " +
+                                  (kSourceDir / "tests/firmware/data/kalibr_euroc_camchain-imucam.yaml").string() +
+                                  ", imu: " + (kSourceDir / "tests/firmware/data/kalibr_imu_flat.yaml").string() + "}\n";
+  std::ofstream(dir / "live.yaml") << calibration;
+  EXPECT_EQ(run_to_end({"--config", (dir / "live.yaml").string()}, dir / "err5.txt"), 4);
+  EXPECT_NE(read(dir / "err5.txt").find("live sensors (camera driver v4l2, IMU driver icm42688) are not supported"),
+            std::string::npos) << read(dir / "err5.txt");
+  std::ofstream(dir / "half.yaml") << "sensors: {imu: {driver: replay}}\n" << calibration;
+  EXPECT_EQ(run_to_end({"--config", (dir / "half.yaml").string()}, dir / "err6.txt"), 2);
+}
+
+TEST(FirmwareProcess, ConfigurationReachesThePipelineAndCan) {
+  std::string why;
+  if (skip_reason(why)) GTEST_SKIP() << why;
+  ScratchDir dir;
+  // Base 0x400, pose group at 100 Hz (every 2nd IMU sample), no twist frames, interface name canX.
+  std::ofstream(dir / "cfg.yaml") << "sensors: {camera: {driver: replay}, imu: {driver: replay}}\n"
+                                     "can: {interface: canX, base_id: 0x400, pose_rate_hz: 100, twist_rate_hz: 0}\n"
+                                     "threads: {imu: {cpu: 0}}\n";
+  const fs::path can = dir / "can.log";
+  ASSERT_EQ(run_to_end({"--config", (dir / "cfg.yaml").string(), "--replay", kDataset.string(), "--speed", "max", "--can-log",
+                        can.string(), "--stats-out", (dir / "s.json").string(), "--quiet"},
+                       dir / "err.txt"),
+            0)
+      << read(dir / "err.txt");
+  std::ifstream in(can);
+  std::size_t state = 0, position_x = 0, other = 0;
+  for (std::string line; std::getline(in, line);) {
+    if (line.find(" canX 400#") != std::string::npos) ++state;
+    else if (line.find(" canX 401#") != std::string::npos) ++position_x;
+    else ++other;
+  }
+  const double epochs = json_number(read(dir / "s.json"), "imu_in");
+  ASSERT_GT(epochs, 1000.0);
+  EXPECT_NEAR(static_cast<double>(state), epochs / 2.0, 1.0);
+  EXPECT_EQ(state, position_x);
+  EXPECT_EQ(other, 3 * state);  // PositionY, PositionZ, Orientation; no Velocity/AngularRate (twist 0)
+}
