@@ -67,10 +67,12 @@ function(vio_add_test name)
     math(EXPR A_TIMEOUT "${A_TIMEOUT} * 4")  # user-mode qemu runs the cross build's tests 3-5x slower
   endif()
   include(GoogleTest)
+  # gtest_discover_tests re-splits PROPERTIES on ';': escape it so that several labels stay one list.
+  string(REPLACE ";" "\\;" _labels "${A_LABELS}")
   gtest_discover_tests(${name}
     DISCOVERY_MODE PRE_TEST
     DISCOVERY_TIMEOUT 60
-    PROPERTIES LABELS "${A_LABELS}" TIMEOUT ${A_TIMEOUT}
+    PROPERTIES LABELS "${_labels}" TIMEOUT ${A_TIMEOUT}
     WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
 endfunction()
 

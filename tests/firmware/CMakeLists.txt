@@ -77,7 +77,41 @@ set_tests_properties(can_log2asc_accepts_log PROPERTIES LABELS unit TIMEOUT 60 F
 vio_add_test(pose_publisher_test LABELS unit SOURCES pose_publisher_test.cpp
   LIBS vio::firmware_publisher vio::drivers_fake vio::rt_alloc_guard)
 
+# Fault matrix, IMU timestamps: a vio-sim recording with dup/ooo/jump stamps replayed (skip mode)
+# through pipeline + InertialOnlyEstimator + PosePublisher -> FakeCanBus.
+vio_add_test(replay_timestamp_faults_test LABELS unit faults SOURCES replay_timestamp_faults_test.cpp
+  LIBS vio::firmware_pipeline vio::firmware_estimator vio::firmware_publisher vio::drivers_replay
+       vio::drivers_fake vio::tools_sim TIMEOUT 180)
+
 # The visual-inertial estimator end to end on a vio-sim corridor, against the IMU-only stage.
 vio_add_test(vi_estimator_replay_test LABELS unit SOURCES vi_estimator_replay_test.cpp
   LIBS vio::firmware_pipeline vio::firmware_estimator vio::firmware_publisher vio::firmware_config
        vio::drivers_replay vio::core_trajectory vio::tools_sim TIMEOUT 300)
+
+# Board configuration (firmware/config/firmware_config.hpp, docs/config.md), its mapping onto the
+# pipeline and CAN (firmware/app), and the systemd notification protocol (firmware/health).
+vio_add_test(firmware_config_test LABELS unit SOURCES firmware_config_test.cpp LIBS vio::firmware_config)
+target_compile_definitions(firmware_config_test PRIVATE VIO_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+vio_add_test(board_config_test LABELS unit SOURCES board_config_test.cpp LIBS vio::firmware_app)
+vio_add_test(sd_notify_test LABELS unit SOURCES sd_notify_test.cpp LIBS vio::firmware_health)
+# The vio-firmware process: signals, systemd notifications on a socket of the test, exit codes.
+vio_add_test(firmware_process_test LABELS unit SOURCES firmware_process_test.cpp TIMEOUT 120)
+add_dependencies(firmware_process_test vio-firmware)
+target_compile_definitions(firmware_process_test PRIVATE VIO_FIRMWARE_BIN="$<TARGET_FILE:vio-firmware>"
+  VIO_SOURCE_DIR="${PROJECT_SOURCE_DIR}" VIO_SHARED_DATA_DIR="${PROJECT_SOURCE_DIR}/../shared/data"
+  $<$<BOOL:${CMAKE_CROSSCOMPILING}>:VIO_CROSSCOMPILING=1>)
+# The systemd unit (systemd-analyze verify; SKIP without it) and the .deb (cpack, dpkg-deb, dpkg -x).
+add_test(NAME systemd_unit_verify
+  COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/systemd_unit_test.sh ${PROJECT_SOURCE_DIR}/firmware/systemd/vio-firmware.service
+    $<TARGET_FILE:vio-firmware> ${CMAKE_CURRENT_BINARY_DIR}/systemd_unit)
+set_tests_properties(systemd_unit_verify PROPERTIES LABELS unit TIMEOUT 60 SKIP_RETURN_CODE 77)
+get_property(_vio_deb_arch GLOBAL PROPERTY VIO_DEB_ARCHITECTURE)
+add_test(NAME deb_package
+  COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/deb_package_test.sh ${PROJECT_BINARY_DIR} ${PROJECT_SOURCE_DIR}
+    ${CMAKE_CURRENT_BINARY_DIR}/deb_package ${_vio_deb_arch})
+set_tests_properties(deb_package PROPERTIES LABELS unit TIMEOUT 120 SKIP_RETURN_CODE 77)
+vio_add_test(pipeline_progress_test LABELS unit SOURCES pipeline_progress_test.cpp
+  LIBS vio::firmware_pipeline vio::firmware_health vio::drivers_fake)
+vio_add_test(vi_estimator_faults_test LABELS unit faults SOURCES vi_estimator_faults_test.cpp
+  LIBS vio::firmware_pipeline vio::firmware_estimator vio::firmware_publisher vio::firmware_config
+       vio::drivers_replay vio::core_trajectory vio::tools_sim TIMEOUT 600)
