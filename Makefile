@@ -5,7 +5,7 @@
 JOBS ?= $(shell nproc)
 CI ?=
 
-.PHONY: demo test deps build test-release test-tsan test-asan test-fuzz test-cross bench clean
+.PHONY: demo test deps build test-release test-tsan test-asan test-fuzz test-cross bench deb clean
 
 deps:
 	@toolchain/install-deps.sh $(if $(filter true,$(CI)),--cross --sanitize,)
@@ -45,6 +45,9 @@ test-cross:
 	cmake --preset aarch64
 	cmake --build --preset aarch64 -j $(JOBS)
 	ctest --preset aarch64 -j $(JOBS)
+
+deb: build
+	cmake --build --preset release --target deb
 
 bench: build
 	ctest --test-dir build/release -L bench -V

@@ -37,6 +37,9 @@ print("pose rate %.1f Hz (IMU 200 Hz), %d poses, %d CAN frames out, %d failed, %
 print("IMU sample -> CAN send latency: p50 %s us, p99 %s us, p99.9 %s us, max %s us"
       % (lat.get("p50"), lat.get("p99"), lat.get("p999"), lat.get("max")))
 print("status share: " + ", ".join("%s %.1f %%" % (k, 100 * v) for k, v in s["status_share"].items()))
+fp = s["frame_processing_ms"] or {}
+print("frame processing (front end + smoother): p50 %s ms, p99 %s ms; estimator resets %d"
+      % (fp.get("p50"), fp.get("p99"), s["reset_count"]))
 PY
 
 echo
@@ -45,10 +48,11 @@ echo "== 4. accuracy against the simulator's ground truth: vio-eval --align posy
   --align posyaw --json "$OUT/eval.json" --plot "$OUT/eval.png" || true
 
 echo
-echo "== 5. one pose epoch from the CAN log (epoch 250), decoded by the C99 consumer of vio_can.h"
-awk '/ 300#/ { n++ } n == 250' "$OUT/can.log" | "$BIN/vio-can-decode-candump" | grep -v '^summary'
+echo "== 5. one pose epoch from the CAN log (epoch 2000, 10 s in), decoded by the C99 consumer of vio_can.h"
+awk '/ 300#/ { n++ } n == 2000' "$OUT/can.log" | "$BIN/vio-can-decode-candump" | grep -v '^summary'
 
 echo
-echo "The estimator stage is still IMU-only (static start, then dead reckoning, status inertial_only):"
-echo "the visual-inertial smoother is not built yet, so the accuracy above is that of pure inertial"
-echo "navigation. Files: $OUT (stats-*.json, trajectory.tum, can.log, eval.json, eval.png)."
+echo "Estimator: static start, then monocular visual-inertial smoothing (front end + fixed-lag smoother);"
+echo "status inertial_only whenever vision does not support the state. A straight corridor at nearly"
+echo "constant speed leaves monocular scale weakly observable, which is most of the ATE above."
+echo "Files: $OUT (stats-*.json, trajectory.tum, can.log, eval.json, eval.png)."

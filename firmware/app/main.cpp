@@ -1,7 +1,7 @@
 // vio-firmware: the program that runs on the robot's compute board. Today it wires the replay
-// driver into the real-time SensorPipeline, with the IMU-only estimator stage (static start, then
-// dead reckoning flagged inertial_only) until the visual-inertial smoother plugs in behind the
-// SampleSink, and the pose publisher (CAN log, trajectory) on every IMU sample. The board
+// driver into the real-time SensorPipeline, with the visual-inertial estimator stage (static start,
+// front end + fixed-lag smoother, IMU-only fallback flagged inertial_only) behind the SampleSink,
+// and the pose publisher (CAN log, trajectory) on every IMU sample. The board
 // configuration (--config, docs/config.md) sets threads, CAN and calibration; the main thread is
 // the health thread (signals, statistics, systemd notifications).
 #include <cstdio>
@@ -15,12 +15,12 @@
 #include "board_config.hpp"
 #include "cli_options.hpp"
 #include "exit_codes.hpp"
+#include "replay_calibration.hpp"
 #include "run_stats.hpp"
 #include "signal_events.hpp"
 #include "vio/firmware/candump_log_bus.hpp"
-#include "vio/firmware/euroc_sensor.hpp"
 #include "vio/firmware/firmware_config.hpp"
-#include "vio/firmware/inertial_only_estimator.hpp"
+#include "vio/firmware/visual_inertial_estimator.hpp"
 #include "vio/firmware/pose_publisher.hpp"
 #include "vio/drivers/replay/euroc_dataset.hpp"
 #include "vio/drivers/replay/replay_camera.hpp"
@@ -118,18 +118,15 @@ int run(const vio::firmware::CliOptions& opt) {
     std::fprintf(stderr, "vio-firmware: %s\n", e.what());
     return kExitInput;
   }
-  // The configuration's calibration, when it has one, replaces the dataset's sensor.yaml.
-  core::ImuNoise noise;
-  if (cfg.calibration.imu) {
-    noise = cfg.calibration.imu->noise;
-  } else {
-    try {
-      noise = firmware::load_euroc_imu(dataset->mav0() / "imu0" / "sensor.yaml").noise;
-    } catch (const std::exception& e) {
-      std::fprintf(stderr, "vio-firmware: %s\n", e.what());
-      return kExitInput;
-    }
+  // The configuration's calibration, when it has one, replaces the dataset's sensor.yaml files.
+  firmware::ReplayCalibration calibration;
+  try {
+    calibration = firmware::resolve_replay_calibration(cfg, dataset->mav0());
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "vio-firmware: %s\n", e.what());
+    return kExitInput;
   }
+  const core::ImuNoise& noise = calibration.imu;
   const rt::MemoryLockReport mem = rt::lock_process_memory();
   if (!quiet && !mem.ok) std::fprintf(stderr, "vio-firmware: warning: %s\n", mem.detail.c_str());
 
@@ -154,7 +151,17 @@ int run(const vio::firmware::CliOptions& opt) {
     return kExitInput;
   }
   rt::LatestValue<firmware::StateSnapshot> state;
-  firmware::InertialOnlyEstimator estimator(noise, state);
+  firmware::VisualInertialEstimatorConfig estimator_config;
+  estimator_config.front_end = cfg.frontend;
+  estimator_config.smoother = cfg.smoother;
+  std::unique_ptr<firmware::VisualInertialEstimator> estimator_owner;
+  try {
+    estimator_owner = std::make_unique<firmware::VisualInertialEstimator>(estimator_config, noise, calibration.cam0, state);
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "vio-firmware: estimator: %s\n", e.what());
+    return firmware::kExitConfig;
+  }
+  firmware::VisualInertialEstimator& estimator = *estimator_owner;
   firmware::PosePublisher publisher(state, noise, can_bus.get(), firmware::pose_can_config(cfg), opt.speed <= 0.0);
   // Paced like the board, so scheduled like the board: threads.* (defaults SCHED_FIFO above
   // everything else, the IMU-to-CAN path highest). At max speed the threads never idle, and FIFO
@@ -191,6 +198,7 @@ int run(const vio::firmware::CliOptions& opt) {
     s.imu_to_can_ns = publisher.imu_to_can_ns().summary();
     s.publisher = publisher.stats();
     s.init_time_s = estimator.init_time_s();
+    s.estimator_resets = estimator.counters().resets;
     const auto& ps = s.pipeline;
     s.data_span_s = dataset->imu().empty() || ps.imu_processed == 0
                         ? 0.0

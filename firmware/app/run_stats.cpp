@@ -80,7 +80,7 @@ std::string to_json(const RunStats& s) {
   o << "  \"data_span_s\": " << num(s.data_span_s) << ",\n";
   o << "  \"peak_rss_mb\": " << num(s.peak_rss_mb) << ",\n";
   o << "  \"init_time_s\": " << (s.init_time_s >= 0 ? num(s.init_time_s) : "null") << ",\n";
-  o << "  \"reset_count\": " << pub.state_resets << ",\n";
+  o << "  \"reset_count\": " << s.estimator_resets << ",\n";
   const char* status_names[4] = {"initialising", "tracking", "inertial_only", "lost"};
   o << "  \"status_share\": {";
   for (std::size_t k = 0; k < 4; ++k) {

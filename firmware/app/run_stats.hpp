@@ -17,6 +17,7 @@ struct RunStats {
   rt::LatencyHistogram::Summary imu_to_can_ns;
   PosePublisherStats publisher;
   double init_time_s = -1.0;  // < 0: never initialised
+  std::uint64_t estimator_resets = 0;  // re-initialisations after divergence or a long gap
   double wall_s = 0.0;
   double cpu_total_s = 0.0;
   double peak_rss_mb = 0.0;
