@@ -55,6 +55,8 @@ endfunction()
 
 # vio_add_test(<name> LABELS <l...> SOURCES <src...> LIBS <lib...> [TIMEOUT s])
 # One executable per test program; GoogleTest cases are registered individually with their labels.
+# One label per program: gtest_discover_tests writes the properties unquoted, so a list would be
+# split into property/value pairs. The fault matrix is label `faults` (run by the default presets).
 function(vio_add_test name)
   cmake_parse_arguments(A "" "TIMEOUT" "LABELS;SOURCES;LIBS" ${ARGN})
   add_executable(${name} ${A_SOURCES})
@@ -67,12 +69,10 @@ function(vio_add_test name)
     math(EXPR A_TIMEOUT "${A_TIMEOUT} * 4")  # user-mode qemu runs the cross build's tests 3-5x slower
   endif()
   include(GoogleTest)
-  # gtest_discover_tests re-splits PROPERTIES on ';': escape it so that several labels stay one list.
-  string(REPLACE ";" "\\;" _labels "${A_LABELS}")
   gtest_discover_tests(${name}
     DISCOVERY_MODE PRE_TEST
     DISCOVERY_TIMEOUT 60
-    PROPERTIES LABELS "${_labels}" TIMEOUT ${A_TIMEOUT}
+    PROPERTIES LABELS "${A_LABELS}" TIMEOUT ${A_TIMEOUT}
     WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
 endfunction()
 

@@ -79,7 +79,7 @@ vio_add_test(pose_publisher_test LABELS unit SOURCES pose_publisher_test.cpp
 
 # Fault matrix, IMU timestamps: a vio-sim recording with dup/ooo/jump stamps replayed (skip mode)
 # through pipeline + InertialOnlyEstimator + PosePublisher -> FakeCanBus.
-vio_add_test(replay_timestamp_faults_test LABELS unit faults SOURCES replay_timestamp_faults_test.cpp
+vio_add_test(replay_timestamp_faults_test LABELS faults SOURCES replay_timestamp_faults_test.cpp
   LIBS vio::firmware_pipeline vio::firmware_estimator vio::firmware_publisher vio::drivers_replay
        vio::drivers_fake vio::tools_sim TIMEOUT 180)
 
@@ -112,6 +112,6 @@ add_test(NAME deb_package
 set_tests_properties(deb_package PROPERTIES LABELS unit TIMEOUT 120 SKIP_RETURN_CODE 77)
 vio_add_test(pipeline_progress_test LABELS unit SOURCES pipeline_progress_test.cpp
   LIBS vio::firmware_pipeline vio::firmware_health vio::drivers_fake)
-vio_add_test(vi_estimator_faults_test LABELS unit faults SOURCES vi_estimator_faults_test.cpp
+vio_add_test(vi_estimator_faults_test LABELS faults SOURCES vi_estimator_faults_test.cpp
   LIBS vio::firmware_pipeline vio::firmware_estimator vio::firmware_publisher vio::firmware_config
        vio::drivers_replay vio::core_trajectory vio::tools_sim TIMEOUT 600)
