@@ -86,7 +86,7 @@ vio_add_test(replay_timestamp_faults_test LABELS faults SOURCES replay_timestamp
 # The visual-inertial estimator end to end on a vio-sim corridor, against the IMU-only stage.
 vio_add_test(vi_estimator_replay_test LABELS unit SOURCES vi_estimator_replay_test.cpp
   LIBS vio::firmware_pipeline vio::firmware_estimator vio::firmware_publisher vio::firmware_config
-       vio::drivers_replay vio::core_trajectory vio::tools_sim TIMEOUT 300)
+       vio::drivers_replay vio::core_trajectory vio::tools_sim TIMEOUT 900)
 
 # Board configuration (firmware/config/firmware_config.hpp, docs/config.md), its mapping onto the
 # pipeline and CAN (firmware/app), and the systemd notification protocol (firmware/health).
@@ -114,4 +114,4 @@ vio_add_test(pipeline_progress_test LABELS unit SOURCES pipeline_progress_test.c
   LIBS vio::firmware_pipeline vio::firmware_health vio::drivers_fake)
 vio_add_test(vi_estimator_faults_test LABELS faults SOURCES vi_estimator_faults_test.cpp
   LIBS vio::firmware_pipeline vio::firmware_estimator vio::firmware_publisher vio::firmware_config
-       vio::drivers_replay vio::core_trajectory vio::tools_sim TIMEOUT 600)
+       vio::drivers_replay vio::core_trajectory vio::tools_sim TIMEOUT 900)

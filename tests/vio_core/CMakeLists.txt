@@ -51,8 +51,9 @@ endif()
 vio_add_test(frontend_ransac_test LABELS unit SOURCES frontend_ransac_test.cpp LIBS vio::core_frontend)
 # vio_core/estimator: residual Jacobians, marginalisation, the smoother on a synthetic scenario.
 vio_add_test(estimator_factors_test LABELS unit SOURCES estimator_factors_test.cpp LIBS vio::core_estimator)
+# Compute-bound (7 s per case in release): the sanitizer presets run them 5-10x slower.
 vio_add_test(smoother_scenario_test LABELS unit SOURCES smoother_scenario_test.cpp LIBS vio::core_estimator
-  TIMEOUT 120)
+  TIMEOUT 900)
 # Links the operator new/delete replacement: keep it in its own executable.
 vio_add_test(smoother_alloc_test LABELS unit SOURCES smoother_alloc_test.cpp
-  LIBS vio::core_estimator vio::rt_alloc_guard TIMEOUT 120)
+  LIBS vio::core_estimator vio::rt_alloc_guard TIMEOUT 900)
