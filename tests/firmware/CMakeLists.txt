@@ -87,6 +87,7 @@ vio_add_test(replay_timestamp_faults_test LABELS faults SOURCES replay_timestamp
 vio_add_test(vi_estimator_replay_test LABELS unit SOURCES vi_estimator_replay_test.cpp
   LIBS vio::firmware_pipeline vio::firmware_estimator vio::firmware_publisher vio::firmware_config
        vio::drivers_replay vio::core_trajectory vio::tools_sim TIMEOUT 900)
+target_compile_definitions(vi_estimator_replay_test PRIVATE VIO_SHARED_DATA_DIR="${PROJECT_SOURCE_DIR}/../shared/data")
 
 # Board configuration (firmware/config/firmware_config.hpp, docs/config.md), its mapping onto the
 # pipeline and CAN (firmware/app), and the systemd notification protocol (firmware/health).

@@ -6,6 +6,8 @@
 #include <gtest/gtest.h>
 
 #include <cstdlib>
+#include <fstream>
+#include <sstream>
 
 #include "vi_replay_support.hpp"
 #include "vio/firmware/inertial_only_estimator.hpp"
@@ -47,6 +49,47 @@ TEST(VisualInertialEstimatorReplay, CorridorBeatsDeadReckoningAndSaysWhatItIs) {
   EXPECT_EQ(status_share(v.publisher, EstimatorStatus::lost), 0.0);
   EXPECT_EQ(vcnt.resets, 0U);
   EXPECT_EQ(v.publisher.epochs, v.pipeline.imu_published);  // a pose for every IMU sample
+  fs::remove_all(dir);
+}
+
+// No still window: EuRoC V1_02's real flight from 20 s on (the MAV is airborne), rendered by vio-sim.
+// The estimator waits moving_start_after_s for stillness, then starts from the mean specific force.
+TEST(VisualInertialEstimatorReplay, StartsWhileMoving) {
+  const fs::path source = fs::path(VIO_SHARED_DATA_DIR) / "groundtruth" / "euroc" / "V1_02_medium.txt";
+  if (!fs::exists(source)) GTEST_SKIP() << source << " is not here (the project's reference data)";
+  const fs::path cut = fs::path(::testing::TempDir()) / "vio_fw_v102_from_20s.txt";
+  {
+    std::ifstream in(source);
+    std::ofstream out(cut);
+    std::string line;
+    double t_first = -1.0;
+    while (std::getline(in, line)) {
+      if (line.empty() || line[0] == '#') continue;
+      const double t = std::stod(line.substr(0, line.find(' ')));
+      if (t_first < 0.0) t_first = t;
+      if (t >= t_first + 20.0) out << line << '\n';
+    }
+  }
+  tools::SimulationConfig c = tools::default_simulation_config();
+  c.trajectory = cut;
+  c.duration_s = 15.0;
+  c.seed = 2;
+  const fs::path dir = simulate("vio_fw_vi_moving_start", c);
+  const core::ImuNoise noise = noise_of(dir);
+  VisualInertialEstimatorConfig vc;
+  rt::LatestValue<StateSnapshot> state;
+  VisualInertialEstimator vi(vc, noise, cam0_of(dir), state);
+  const ReplayResult v = replay(dir, vi, state, noise);
+  print("moving start (V1_02 from 20 s)", v);
+  const VisualInertialEstimatorCounters k = vi.counters();
+  std::printf("init after %.2f s, moving starts %llu, resets %llu\n", vi.init_time_s(),
+              static_cast<unsigned long long>(k.moving_starts), static_cast<unsigned long long>(k.resets));
+  EXPECT_EQ(k.moving_starts, 1U);
+  EXPECT_GE(vi.init_time_s(), vc.moving_start_after_s);
+  EXPECT_LT(vi.init_time_s(), vc.moving_start_after_s + 1.5);
+  EXPECT_LT(v.ate_rmse_m, 0.3);
+  EXPECT_GT(status_share(v.publisher, EstimatorStatus::tracking), 0.5);
+  EXPECT_EQ(k.resets, 0U);
   fs::remove_all(dir);
 }
 

@@ -6,6 +6,7 @@
 #include <Eigen/Geometry>
 #include <opencv2/core.hpp>
 
+#include "vio/core/imu/tilt.hpp"
 #include "vio/firmware/inertial_only_estimator.hpp"  // make_snapshot
 
 namespace vio::firmware {
@@ -84,6 +85,32 @@ void VisualInertialEstimator::restart_from(const core::WindowState& x, bool coun
   }
 }
 
+void VisualInertialEstimator::start_moving(const core::ImuMeasurement& m) {
+  const core::ImuWindowStats& w = initializer_.last_window();
+  // The mean specific force is R^T (a_mean - g): up to the body's mean acceleration, the up direction.
+  if (w.samples < 2 || !(w.accel_mean_mps2.norm() > 0.5 * core::kStandardGravityMps2)) return;
+  core::WindowState x0;
+  x0.nav.t_ns = m.t_ns;
+  x0.nav.R_w_i = core::rotation_from_up_direction(w.accel_mean_mps2);
+  core::Matrix15d P = core::Matrix15d::Zero();
+  const double s_tilt = config_.moving_start_tilt_sigma_rad, s_v = config_.moving_start_velocity_sigma_mps;
+  for (int k = 0; k < 3; ++k) {
+    P(core::kRot + k, core::kRot + k) = s_tilt * s_tilt;
+    P(core::kVel + k, core::kVel + k) = s_v * s_v;
+    P(core::kPos + k, core::kPos + k) = 1e-6;  // the origin: gauge
+    P(core::kBg + k, core::kBg + k) = 0.02 * 0.02;
+    P(core::kBa + k, core::kBa + k) = 0.2 * 0.2;
+  }
+  // Yaw = 0 by convention (the gauge): tight about the vertical.
+  const Eigen::Vector3d up_i = x0.nav.R_w_i.transpose() * Eigen::Vector3d::UnitZ();
+  P.block<3, 3>(core::kRot, core::kRot) -= (s_tilt * s_tilt - 1e-6) * up_i * up_i.transpose();
+  start_smoother(x0, P);
+  if (!started_) return;
+  moving_starts_.fetch_add(1, std::memory_order_relaxed);
+  init_time_ns_.store(m.t_ns - t_first_imu_ns_, std::memory_order_relaxed);
+  publish(x0.nav, x0.bias, P, EstimatorStatus::inertial_only, 0, 0);
+}
+
 bool VisualInertialEstimator::diverged(const core::WindowState& x) const {
   if (!x.nav.p_w.allFinite() || !x.nav.v_w.allFinite() || !x.nav.R_w_i.allFinite() || !x.bias.gyro_rps.allFinite() ||
       !x.bias.accel_mps2.allFinite()) {
@@ -97,8 +124,15 @@ void VisualInertialEstimator::on_imu(const hal::ImuSample& sample) noexcept {
   const core::ImuMeasurement m = to_measurement(sample);
   if (!smoother_.add_imu(m)) return;  // not after the previous sample, or not finite
   t_last_imu_ns_ = m.t_ns;
+  if (t_first_imu_ns_ < 0) t_first_imu_ns_ = m.t_ns;
   if (!started_) {
-    if (initializer_.add(m) != core::StaticInitStatus::kInitialized) return;
+    const core::StaticInitStatus st = initializer_.add(m);
+    if (st == core::StaticInitStatus::kMoving && config_.moving_start_after_s > 0.0 &&
+        static_cast<double>(m.t_ns - t_first_imu_ns_) * 1e-9 >= config_.moving_start_after_s) {
+      start_moving(m);
+      return;
+    }
+    if (st != core::StaticInitStatus::kInitialized) return;
     const core::StaticInitialization& r = initializer_.result();
     start_smoother(core::WindowState{r.state, r.bias}, r.covariance);
     init_time_ns_.store(r.time_to_initialize_ns, std::memory_order_relaxed);
@@ -189,6 +223,7 @@ VisualInertialEstimatorCounters VisualInertialEstimator::counters() const noexce
   c.frames_rejected = frames_rejected_.load(std::memory_order_relaxed);
   c.keyframes = keyframes_.load(std::memory_order_relaxed);
   c.resets = resets_.load(std::memory_order_relaxed);
+  c.moving_starts = moving_starts_.load(std::memory_order_relaxed);
   c.inertial_only_published = inertial_only_published_.load(std::memory_order_relaxed);
   return c;
 }

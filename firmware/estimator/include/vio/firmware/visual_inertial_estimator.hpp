@@ -1,6 +1,9 @@
 #pragma once
 // VisualInertialEstimator: the estimator stage of the pipeline with vision. On the estimator thread it
 //   1. starts from stillness (StaticInitializer: gravity direction, gyro bias; robots start parked),
+//      or, when no still window comes within moving_start_after_s, from the mean specific force of
+//      the last window as the up direction, zero velocity and zero biases with wide priors (the
+//      smoother then finds velocity, tilt and biases from vision + IMU; a moving start),
 //   2. runs the front end on each frame (gyro-predicted KLT, detection, RANSAC) and feeds the tracks
 //      to the fixed-lag smoother, which it publishes (status tracking while enough landmarks are
 //      observed, inertial_only otherwise),
@@ -36,6 +39,12 @@ struct VisualInertialEstimatorConfig {
   core::StaticInitializerConfig static_init;
   // Observed landmarks below which a frame's state is published as inertial_only, not tracking.
   int min_tracking_landmarks = 15;
+  // Without a still window this long after the first IMU sample, start moving (0: never).
+  double moving_start_after_s = 3.0;
+  // Prior sigmas of a moving start: tilt from a mean specific force that includes the body's mean
+  // acceleration (0.1 rad: 1 m/s^2 of it), velocity unknown (a walking pace to a slow drive).
+  double moving_start_tilt_sigma_rad = 0.1;
+  double moving_start_velocity_sigma_mps = 2.0;
   // Without a frame for this long, the estimator dead-reckons and publishes inertial_only.
   double vision_timeout_s = 0.5;
   // Physical bounds beyond which the smoother's state is declared diverged.
@@ -50,6 +59,7 @@ struct VisualInertialEstimatorCounters {
   std::uint64_t frames_rejected = 0;      // bad format/size, before initialisation, IMU gap, ...
   std::uint64_t keyframes = 0;
   std::uint64_t resets = 0;
+  std::uint64_t moving_starts = 0;        // initialisations without a still window
   std::uint64_t inertial_only_published = 0;
 };
 
@@ -76,6 +86,7 @@ class VisualInertialEstimator final : public SampleSink {
   void start_smoother(const core::WindowState& x0, const core::Matrix15d& covariance);
   void restart_from(const core::WindowState& x, bool count_reset);
   bool diverged(const core::WindowState& x) const;
+  void start_moving(const core::ImuMeasurement& m);
   void publish(const core::NavState& nav, const core::ImuBias& bias, const core::Matrix15d& cov, EstimatorStatus status,
                std::uint32_t tracked, std::uint32_t inliers);
 
@@ -97,12 +108,13 @@ class VisualInertialEstimator final : public SampleSink {
   std::int64_t t_prev_frame_imu_ns_ = 0;    // for the front end's gyro prior
   bool have_prev_frame_ = false;
   std::int64_t t_last_imu_ns_ = 0;
+  std::int64_t t_first_imu_ns_ = -1;
   int dead_reckoning_publish_phase_ = 0;
 
   std::atomic<std::int64_t> init_time_ns_{-1};
   std::atomic<std::uint8_t> reset_count_{0};
   std::atomic<std::uint64_t> frames_seen_{0}, frames_used_{0}, frames_rejected_{0}, keyframes_{0}, resets_{0},
-      inertial_only_published_{0};
+      inertial_only_published_{0}, moving_starts_{0};
 };
 
 }  // namespace vio::firmware
