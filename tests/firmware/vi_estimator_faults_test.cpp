@@ -97,8 +97,13 @@ TEST(VisualInertialEstimatorFaults, DarkSegment) {
 TEST(VisualInertialEstimatorFaults, FrozenFramesForOneSecond) {
   // The images stop changing while the robot moves: vision and IMU disagree.
   const FaultRun f = run_with_faults("vio_fw_vi_freeze", "freeze=5-6");
-  expect_common(f, 0.5);
-  EXPECT_LT(time_to_tracking(f.replay, 6.0), 2.0);
+  expect_common(f, 0.3);
+  // Repeats are recognised (FrozenFrameDetector): dead reckoning, never "tracking" a still image.
+  EXPECT_GE(f.counters.frames_frozen, 15U);
+  const std::vector<EstimatorStatus> during = statuses(f.replay, 5.1, 6.0);
+  ASSERT_FALSE(during.empty());
+  EXPECT_EQ(std::count(during.begin(), during.end(), EstimatorStatus::tracking), 0);
+  EXPECT_LT(time_to_tracking(f.replay, 6.0), 1.5);
 }
 
 }  // namespace

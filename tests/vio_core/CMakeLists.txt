@@ -57,3 +57,4 @@ vio_add_test(smoother_scenario_test LABELS unit SOURCES smoother_scenario_test.c
 # Links the operator new/delete replacement: keep it in its own executable.
 vio_add_test(smoother_alloc_test LABELS unit SOURCES smoother_alloc_test.cpp
   LIBS vio::core_estimator vio::rt_alloc_guard TIMEOUT 900)
+vio_add_test(frontend_frozen_frame_test LABELS unit SOURCES frontend_frozen_frame_test.cpp LIBS vio::core_frontend)

@@ -8,7 +8,8 @@ add_library(vio_core_frontend
   src/klt_tracker.cpp
   src/pixel_prediction.cpp
   src/stereo_matcher.cpp
-  src/two_point_ransac.cpp)
+  src/two_point_ransac.cpp
+  src/frozen_frame_detector.cpp)
 add_library(vio::core_frontend ALIAS vio_core_frontend)
 target_include_directories(vio_core_frontend PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(vio_core_frontend

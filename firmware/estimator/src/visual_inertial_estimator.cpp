@@ -141,19 +141,25 @@ void VisualInertialEstimator::on_imu(const hal::ImuSample& sample) noexcept {
   }
   if (!dead_reckoning_active_) {
     if (static_cast<double>(m.t_ns - t_last_frame_state_ns_) * 1e-9 <= config_.vision_timeout_s) return;
-    // Vision has gone quiet: carry the last smoothed state forward with the IMU from its own time.
-    dead_reckoning_.reset(last_good_.nav, last_good_.bias, smoother_.newest_covariance());
-    smoother_.imu_buffer().visit_from(last_good_.nav.t_ns, [this](const core::ImuMeasurement& s) { dead_reckoning_.add(s); });
-    dead_reckoning_active_ = true;
-    dead_reckoning_publish_phase_ = 0;
+    enter_dead_reckoning();  // vision has gone quiet
   } else {
     dead_reckoning_.add(m);
   }
-  if (dead_reckoning_publish_phase_++ % kDeadReckoningPublishEvery == 0) {
-    publish(dead_reckoning_.state(), dead_reckoning_.bias(), dead_reckoning_.covariance(), EstimatorStatus::inertial_only,
-            0, 0);
-    inertial_only_published_.fetch_add(1, std::memory_order_relaxed);
-  }
+  if (dead_reckoning_publish_phase_++ % kDeadReckoningPublishEvery == 0) publish_dead_reckoning();
+}
+
+void VisualInertialEstimator::enter_dead_reckoning() {
+  // Carry the last smoothed state forward with the IMU from its own time.
+  dead_reckoning_.reset(last_good_.nav, last_good_.bias, smoother_.newest_covariance());
+  smoother_.imu_buffer().visit_from(last_good_.nav.t_ns, [this](const core::ImuMeasurement& s) { dead_reckoning_.add(s); });
+  dead_reckoning_active_ = true;
+  dead_reckoning_publish_phase_ = 0;
+}
+
+void VisualInertialEstimator::publish_dead_reckoning() {
+  publish(dead_reckoning_.state(), dead_reckoning_.bias(), dead_reckoning_.covariance(), EstimatorStatus::inertial_only, 0,
+          0);
+  inertial_only_published_.fetch_add(1, std::memory_order_relaxed);
 }
 
 void VisualInertialEstimator::on_frame(const hal::Frame& frame) noexcept {
@@ -161,6 +167,17 @@ void VisualInertialEstimator::on_frame(const hal::Frame& frame) noexcept {
   if (!started_ || frame.info.format != hal::PixelFormat::grey8 || frame.data == nullptr ||
       frame.size_bytes < static_cast<std::size_t>(frame.info.stride_bytes) * frame.info.height) {
     frames_rejected_.fetch_add(1, std::memory_order_relaxed);
+    return;
+  }
+  if (frozen_.is_repeat(frame.data, static_cast<int>(frame.info.width), static_cast<int>(frame.info.height),
+                        frame.info.stride_bytes)) {
+    // The same image again: no visual information, and tracking it would claim the robot stands
+    // still. Dead-reckon from the last smoothed state at once, flagged inertial_only.
+    frames_frozen_.fetch_add(1, std::memory_order_relaxed);
+    if (!dead_reckoning_active_) {
+      enter_dead_reckoning();
+      publish_dead_reckoning();
+    }
     return;
   }
   // A header over the driver's buffer: no copy. The front end only reads it.
@@ -224,6 +241,7 @@ VisualInertialEstimatorCounters VisualInertialEstimator::counters() const noexce
   c.keyframes = keyframes_.load(std::memory_order_relaxed);
   c.resets = resets_.load(std::memory_order_relaxed);
   c.moving_starts = moving_starts_.load(std::memory_order_relaxed);
+  c.frames_frozen = frames_frozen_.load(std::memory_order_relaxed);
   c.inertial_only_published = inertial_only_published_.load(std::memory_order_relaxed);
   return c;
 }

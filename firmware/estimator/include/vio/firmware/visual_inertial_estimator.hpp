@@ -7,7 +7,8 @@
 //   2. runs the front end on each frame (gyro-predicted KLT, detection, RANSAC) and feeds the tracks
 //      to the fixed-lag smoother, which it publishes (status tracking while enough landmarks are
 //      observed, inertial_only otherwise),
-//   3. when frames stop coming, dead-reckons the last smoothed state with the IMU and publishes that
+//   3. when frames stop coming or repeat the previous image (FrozenFrameDetector), dead-reckons
+//      the last smoothed state with the IMU and publishes that
 //      as inertial_only (the publisher's pose never stops, and never claims vision it does not have),
 //   4. when the smoother diverges (non-finite state, speed or biases beyond physical bounds) or
 //      cannot continue (the IMU gap is longer than its buffer), restarts it from the last good state
@@ -25,6 +26,7 @@
 #include "vio/core/estimator/smoother_config.hpp"
 #include "vio/core/frontend/front_end.hpp"
 #include "vio/core/frontend/front_end_config.hpp"
+#include "vio/core/frontend/frozen_frame_detector.hpp"
 #include "vio/core/imu/imu_propagator.hpp"
 #include "vio/core/imu/static_initializer.hpp"
 #include "vio/firmware/sample_sink.hpp"
@@ -60,6 +62,7 @@ struct VisualInertialEstimatorCounters {
   std::uint64_t keyframes = 0;
   std::uint64_t resets = 0;
   std::uint64_t moving_starts = 0;        // initialisations without a still window
+  std::uint64_t frames_frozen = 0;        // repeats of the previous image (not used; dead reckoning)
   std::uint64_t inertial_only_published = 0;
 };
 
@@ -87,6 +90,8 @@ class VisualInertialEstimator final : public SampleSink {
   void restart_from(const core::WindowState& x, bool count_reset);
   bool diverged(const core::WindowState& x) const;
   void start_moving(const core::ImuMeasurement& m);
+  void enter_dead_reckoning();
+  void publish_dead_reckoning();
   void publish(const core::NavState& nav, const core::ImuBias& bias, const core::Matrix15d& cov, EstimatorStatus status,
                std::uint32_t tracked, std::uint32_t inliers);
 
@@ -95,6 +100,7 @@ class VisualInertialEstimator final : public SampleSink {
   core::CameraCalibration cam0_;
   rt::LatestValue<StateSnapshot>& out_;
   core::StaticInitializer initializer_;
+  core::FrozenFrameDetector frozen_;
   core::FrontEnd front_end_;
   core::SlidingWindowSmoother smoother_;
   core::ImuPropagator dead_reckoning_;
@@ -114,7 +120,7 @@ class VisualInertialEstimator final : public SampleSink {
   std::atomic<std::int64_t> init_time_ns_{-1};
   std::atomic<std::uint8_t> reset_count_{0};
   std::atomic<std::uint64_t> frames_seen_{0}, frames_used_{0}, frames_rejected_{0}, keyframes_{0}, resets_{0},
-      inertial_only_published_{0}, moving_starts_{0};
+      inertial_only_published_{0}, moving_starts_{0}, frames_frozen_{0};
 };
 
 }  // namespace vio::firmware
