@@ -9,7 +9,8 @@ namespace vio::firmware {
 const char* cli_usage() {
   return "usage: vio-firmware --replay DIR [--config FILE] [--speed 1|N|max] [--trajectory-out F.tum]\n"
          "                    [--can-log F.log] [--stats-out F.json] [--quiet]\n"
-         "       vio-firmware --config FILE [--stats-out F.json] [--quiet]      (live sensors)\n"
+         "       vio-firmware --config FILE [--record DIR] [--duration S] [--trajectory-out F.tum]\n"
+         "                    [--can-log F.log] [--stats-out F.json] [--quiet]      (live sensors)\n"
          "       vio-firmware --check-config FILE\n"
          "  --replay DIR        replay a EuRoC/ASL dataset (DIR holds mav0/) through the real-time pipeline\n"
          "  --config FILE       YAML board configuration (docs/config.md; examples in\n"
@@ -18,8 +19,11 @@ const char* cli_usage() {
          "  --check-config FILE validate FILE, print the resolved configuration and exit\n"
          "  --speed S           1 = real time (default), N = N times faster, max = as fast as possible\n"
          "  --trajectory-out F  write every published pose as TUM lines (t x y z qx qy qz qw)\n"
-         "  --can-log F         write the CAN frames in candump -l format\n"
+         "  --can-log F         write the CAN frames in candump -l format (live: instead of can.interface)\n"
          "  --stats-out F       write run statistics as one JSON object at exit\n"
+         "  --record DIR        live: also write the camera and IMU streams to DIR as a EuRoC dataset\n"
+         "                      (mav0/, with sensor.yaml from the calibration) for a later --replay DIR\n"
+         "  --duration S        stop after S seconds, as on SIGTERM (e.g. a recording of fixed length)\n"
          "  --quiet             print only errors\n"
          "signals: SIGTERM/SIGINT stop cleanly (flush, statistics, exit 0); SIGUSR1 writes the statistics\n"
          "         now. Under systemd (Type=notify) it sends READY, WATCHDOG pings and STOPPING.\n"
@@ -47,16 +51,28 @@ CliParse parse_cli(const std::vector<std::string>& args) {
     }
     std::string* target = nullptr;
     std::string speed;
+    std::string duration;
     if (a == "--replay") target = &o.replay_dir;
     else if (a == "--config") target = &o.config_file;
     else if (a == "--check-config") target = &o.check_config;
     else if (a == "--trajectory-out") target = &o.trajectory_out;
     else if (a == "--can-log") target = &o.can_log;
     else if (a == "--stats-out") target = &o.stats_out;
+    else if (a == "--record") target = &o.record_dir;
+    else if (a == "--duration") target = &duration;
     else if (a == "--speed") target = &speed;
     else return fail("unknown option '" + a + "'");
     if (k + 1 >= args.size() || args[k + 1].empty()) return fail(a + " needs a value");
     *target = args[++k];
+    if (a == "--duration") {
+      char* end = nullptr;
+      errno = 0;
+      const double v = std::strtod(duration.c_str(), &end);
+      if (errno != 0 || end == duration.c_str() || *end != '\0' || !std::isfinite(v) || v <= 0.0) {
+        return fail("--duration expects a positive number of seconds, got '" + duration + "'");
+      }
+      o.duration_s = v;
+    }
     if (a == "--speed") {
       if (speed == "max") {
         o.speed = 0.0;
@@ -75,6 +91,9 @@ CliParse parse_cli(const std::vector<std::string>& args) {
     if (!o.replay_dir.empty()) return fail("--check-config runs nothing: give it alone, without --replay");
     r.options = o;
     return r;
+  }
+  if (!o.record_dir.empty() && !o.replay_dir.empty()) {
+    return fail("--record records live sensors: give it with --config FILE, without --replay");
   }
   if (o.replay_dir.empty() && o.config_file.empty()) {
     return fail("no input: give --replay DIR, or --config FILE for the live sensors it names");

@@ -2,6 +2,7 @@
 // Command line of vio-firmware. The flags are a contract other scripts rely on:
 //   vio-firmware --replay DIR [--config FILE] [--speed 1|N|max] [--trajectory-out F.tum]
 //                [--can-log F.log] [--stats-out F.json]
+//   vio-firmware --config FILE [--record DIR] [--duration S] [--can-log F.log] ...   (live sensors)
 //   vio-firmware --check-config FILE     (validate, print the resolved configuration, exit 0 or 6)
 #include <optional>
 #include <string>
@@ -17,6 +18,8 @@ struct CliOptions {
   std::string trajectory_out;  // TUM file of every published pose
   std::string can_log;         // candump -l log of what would go on the bus
   std::string stats_out;       // JSON statistics at exit
+  std::string record_dir;      // live only: write the camera + IMU streams here as a EuRoC dataset
+  double duration_s = 0.0;     // > 0: stop after this many seconds of running (as on SIGTERM)
   bool quiet = false;
 };
 

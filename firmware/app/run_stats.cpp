@@ -88,6 +88,13 @@ std::string to_json(const RunStats& s) {
     o << (k ? ", " : "") << '"' << status_names[k] << "\": " << num(share);
   }
   o << "},\n";
+  if (s.recording) {
+    const SensorRecorderStats& r = *s.recording;
+    o << "  \"recording\": {\"imu_recorded\": " << r.imu_recorded << ", \"imu_lost\": " << r.imu_lost
+      << ", \"frames_recorded\": " << r.frames_recorded << ", \"frames_lost\": " << r.frames_lost
+      << ", \"frames_unrecordable\": " << r.frames_unrecordable << ", \"rejected\": " << r.rejected
+      << ", \"write_errors\": " << r.write_errors << "},\n";
+  }
   o << "  \"threads\": [";
   for (std::size_t k = 0; k < p.thread_reports.size(); ++k) {
     o << (k ? ", " : "") << '"' << escape(p.thread_reports[k]) << '"';
@@ -124,6 +131,12 @@ std::string to_summary(const RunStats& s) {
   o << "cpu:    " << num(s.cpu_total_s) << " s total;";
   for (const auto& t : p.thread_cpu) o << ' ' << t.name << ' ' << num(t.cpu_s) << " s;";
   o << "\npeak RSS " << num(s.peak_rss_mb) << " MB\n";
+  if (s.recording) {
+    const SensorRecorderStats& r = *s.recording;
+    o << "record: " << r.imu_recorded << " IMU samples, " << r.frames_recorded << " frames written; lost (writer behind) "
+      << r.imu_lost << " IMU, " << r.frames_lost << " frames; " << r.frames_unrecordable << " unrecordable, "
+      << r.rejected << " rejected, " << r.write_errors << " write errors\n";
+  }
   return o.str();
 }
 

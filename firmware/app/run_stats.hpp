@@ -2,7 +2,10 @@
 // The statistics of one run, written as one JSON object (--stats-out) and as a human summary.
 // Keys are a contract scripts rely on (see docs/stats.md); a figure not measured is null.
 #include <cstdint>
+#include <optional>
 #include <string>
+
+#include "sensor_recorder.hpp"
 
 #include "vio/firmware/pose_publisher.hpp"
 #include "vio/firmware/sensor_pipeline.hpp"
@@ -22,6 +25,7 @@ struct RunStats {
   double cpu_total_s = 0.0;
   double peak_rss_mb = 0.0;
   double data_span_s = 0.0;  // dataset time covered by the IMU samples handed on
+  std::optional<SensorRecorderStats> recording;  // --record: "recording" in the JSON
 };
 
 // Fills wall-independent process figures (CPU, peak RSS) from getrusage.

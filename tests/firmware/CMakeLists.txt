@@ -116,3 +116,11 @@ vio_add_test(pipeline_progress_test LABELS unit SOURCES pipeline_progress_test.c
 vio_add_test(vi_estimator_faults_test LABELS faults SOURCES vi_estimator_faults_test.cpp
   LIBS vio::firmware_pipeline vio::firmware_estimator vio::firmware_publisher vio::firmware_config
        vio::drivers_replay vio::core_trajectory vio::tools_sim TIMEOUT 900)
+
+# vio-firmware --record (firmware/app/sensor_recorder): fakes -> pipeline -> recorder -> EurocDataset,
+# compared exactly, and the recording replayed by vio-firmware.
+vio_add_test(sensor_recorder_test LABELS unit SOURCES sensor_recorder_test.cpp
+  LIBS vio::firmware_app vio::firmware_pipeline vio::drivers_fake vio::drivers_replay vio::rt_alloc_guard TIMEOUT 180)
+add_dependencies(sensor_recorder_test vio-firmware)
+target_compile_definitions(sensor_recorder_test PRIVATE VIO_FIRMWARE_BIN="$<TARGET_FILE:vio-firmware>"
+  $<$<BOOL:${CMAKE_CROSSCOMPILING}>:VIO_CROSSCOMPILING=1>)

@@ -30,3 +30,19 @@ TEST(CliOptions, ErrorsNameTheProblem) {
   EXPECT_FALSE(help.options);
   EXPECT_EQ(help.exit_code, 0);
 }
+
+TEST(CliOptions, ParsesTheLiveAndRecordContract) {
+  const auto r = parse_cli({"--config", "c.yaml", "--record", "rec", "--duration", "12.5", "--can-log", "c.log"});
+  ASSERT_TRUE(r.options);
+  EXPECT_EQ(r.options->record_dir, "rec");
+  EXPECT_EQ(r.options->duration_s, 12.5);
+  EXPECT_TRUE(r.options->replay_dir.empty());
+  EXPECT_EQ(parse_cli({"--config", "c.yaml"}).options->duration_s, 0.0) << "no --duration: until SIGTERM";
+  const auto bad_duration = parse_cli({"--config", "c.yaml", "--duration", "0"});
+  EXPECT_FALSE(bad_duration.options);
+  EXPECT_NE(bad_duration.message.find("--duration expects a positive number of seconds, got '0'"), std::string::npos);
+  const auto record_replay = parse_cli({"--replay", "ds", "--record", "rec"});
+  EXPECT_FALSE(record_replay.options);
+  EXPECT_EQ(record_replay.exit_code, 2);
+  EXPECT_NE(record_replay.message.find("--record records live sensors"), std::string::npos);
+}

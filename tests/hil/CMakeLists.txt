@@ -59,3 +59,23 @@ add_test(NAME hil.v4l2
     v4l2=$<TARGET_FILE:v4l2_hil_test>)
 set_tests_properties(hil.v4l2 PROPERTIES
   LABELS hil SKIP_RETURN_CODE 77 TIMEOUT 660 RUN_SERIAL TRUE)
+
+# vio-firmware live on real kernel drivers only: vivid (camera), a virtual USB HID IMU on /dev/uhid
+# (virtual_hid_imu.hpp, shared with hid_imu_hil_test), pose out on vcan0 seen by candump; then a
+# --record run whose recording replays (firmware_live_hil_test.cpp). The firmware binary goes into
+# the guest as a --tool (with its libraries).
+add_executable(firmware_live_hil_test firmware_live_hil_test.cpp)
+vio_target_defaults(firmware_live_hil_test)
+target_link_libraries(firmware_live_hil_test PRIVATE
+  vio::drivers_hid_imu vio::drivers_replay GTest::gtest GTest::gtest_main Threads::Threads)
+add_dependencies(firmware_live_hil_test vio-firmware)
+add_test(NAME hil.firmware_live
+  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/run-guest.sh
+    --work ${CMAKE_CURRENT_BINARY_DIR}/firmware-live-guest
+    --timeout ${VIO_HIL_TIMEOUT_S}
+    --module "vivid node_types=0x101 n_devs=1"
+    --module uhid --module hid-generic
+    --tool $<TARGET_FILE:vio-firmware>
+    firmware_live=$<TARGET_FILE:firmware_live_hil_test>)
+set_tests_properties(hil.firmware_live PROPERTIES
+  LABELS hil SKIP_RETURN_CODE 77 TIMEOUT 660 RUN_SERIAL TRUE)

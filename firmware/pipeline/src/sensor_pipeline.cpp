@@ -183,6 +183,7 @@ void SensorPipeline::imu_main(rt::StopToken stop) {
     const std::int64_t read_mono_ns = rt::monotonic_now_ns();
     imu_in_.fetch_add(n, std::memory_order_relaxed);
     for (std::size_t k = 0; k < n; ++k) {
+      if (config_.tap != nullptr) config_.tap->on_imu_read(batch[k]);
       // The publisher first: it is the latency-critical consumer.
       if (publisher_ != nullptr) push_or_count(rings_->publish, QueuedImu{batch[k], read_mono_ns}, imu_publish_dropped_, stop);
       push_or_count(rings_->imu, batch[k], imu_ring_dropped_, stop);
@@ -207,6 +208,7 @@ void SensorPipeline::camera_main(rt::StopToken stop) {
     }
     q.acquired_mono_ns = rt::monotonic_now_ns();
     frames_in_.fetch_add(1, std::memory_order_relaxed);
+    if (config_.tap != nullptr) config_.tap->on_frame_acquired(q.frame);
     while (!rings_->frames.try_push(q)) {
       if (!config_.lossless || stop.stop_requested()) {
         camera_.release(q.frame.buffer_index);

@@ -5,6 +5,8 @@
 //   [camera thread] hal::Camera::acquire --SpscRing<QueuedFrame>-->  (merged: a frame after the IMU covering it)
 //   [imu thread]    (the same samples) --SpscRing<QueuedImu>-->  [publisher thread] -> ImuObserver
 //
+// An optional SensorTap (config.tap; the --record recorder) sees every sample and frame on the
+// reader threads before their hand-off.
 // Hand-offs go only through the lock-free rings; nothing on these threads allocates, locks or does
 // I/O after start (the readers block only inside their driver's read/acquire, with a timeout).
 // Lossless mode (a replay at maximum speed) makes a reader wait for ring space instead of dropping;
@@ -17,6 +19,7 @@
 
 #include "vio/firmware/imu_observer.hpp"
 #include "vio/firmware/sample_sink.hpp"
+#include "vio/firmware/sensor_tap.hpp"
 #include "vio/hal/camera.hpp"
 #include "vio/hal/imu.hpp"
 #include "vio/rt/latency_histogram.hpp"
@@ -30,6 +33,9 @@ struct SensorPipelineConfig {
   rt::RtThreadConfig estimator_thread{"vio-estimator", 0, -1, 256};
   rt::RtThreadConfig publisher_thread{"vio-publisher", 0, -1, 64};
   bool lossless = false;  // wait for ring space instead of dropping (replay at max speed)
+  // Optional: sees every IMU sample and frame on the reader threads before the hand-off (a
+  // recording); not owned, must outlive the pipeline's threads.
+  SensorTap* tap = nullptr;
   // Test instrumentation: called on each pipeline thread with true when it enters its steady-state
   // loop and false when it leaves it (the allocation-guard tests mark real-time sections with it).
   void (*steady_state_hook)(bool entering) = nullptr;

@@ -1,0 +1,310 @@
+// vio-firmware live, on real kernel drivers only, in the qemu guest (tests/hil/run-guest.sh with
+// vivid, uhid + hid-generic, vcan0, and the vio-firmware binary as a --tool): the camera is vivid's
+// capture node (V4l2Camera, GREY 320x180 at 10 fps from vivid's test pattern), the IMU a virtual USB
+// HID IMU this test creates on /dev/uhid (virtual_hid_imu.hpp, 200 Hz, HidImu through hidraw), the
+// pose goes out on vcan0 (SocketCanBus), watched by can-utils' candump.
+//   1. live: started with NOTIFY_SOCKET on a socket of this test, it says READY=1; after ~5 s SIGTERM
+//      stops it with exit 0, its statistics show IMU samples and frames in, and candump saw the CAN
+//      pose frames (VIO_State at 0x300 ... ) it counted as sent;
+//   2. --record DIR --duration 4: the recording (EuRoC layout) holds the virtual IMU's values and
+//      vivid's frames, and vio-firmware --replay DIR replays every recorded sample and frame.
+// Under TCG emulation timings only show that things run, not real-time behaviour: the threads run
+// SCHED_OTHER here (an emulated estimator at SCHED_FIFO would starve the test's own IMU emitter).
+#include <gtest/gtest.h>
+#include <signal.h>
+#include <spawn.h>
+#include <sys/socket.h>
+#include <sys/un.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <cstddef>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <regex>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include <opencv2/core.hpp>
+
+#include "vio/drivers/replay/euroc_dataset.hpp"
+#include "vio/rt/clock.hpp"
+#include "virtual_hid_imu.hpp"
+
+extern char** environ;
+
+namespace vio::drivers {
+namespace {
+
+namespace fs = std::filesystem;
+using namespace vio::drivers::hil;  // VirtualImu, kScales, kMs
+
+constexpr const char* kFirmware = "/usr/bin/vio-firmware";
+constexpr const char* kCandump = "/usr/bin/candump";
+constexpr const char* kVideo = "/dev/video0";
+
+std::string read_file(const fs::path& p) {
+  std::ifstream in(p);
+  std::stringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+double json_number(const std::string& json, const std::string& key) {
+  std::smatch m;
+  if (!std::regex_search(json, m, std::regex("\"" + key + "\": ([0-9.eE+-]+)"))) return -1.0;
+  return std::stod(m[1].str());
+}
+
+// The board configuration of the guest: vivid, the virtual IMU (by VID:PID:serial), vcan0, and a
+// calibration of the 320x180 image inline.
+std::string live_config() {
+  return std::string(
+      "sensors:\n"
+      "  camera: {driver: v4l2, device: /dev/video0, width: 320, height: 180, rate_hz: 10, pixel_format: grey8,\n"
+      "           buffers: 4, auto_exposure: true}\n"
+      "  imu: {driver: hid, device: \"1209:a1b0:VIO-HIL-1\", rate_hz: 200}\n"
+      "calibration:\n"
+      "  camchain:\n"
+      "    cam0:\n"
+      "      camera_model: pinhole\n"
+      "      intrinsics: [300.0, 300.0, 160.0, 90.0]\n"
+      "      distortion_model: radtan\n"
+      "      distortion_coeffs: [0.0, 0.0, 0.0, 0.0]\n"
+      "      resolution: [320, 180]\n"
+      "      T_cam_imu:\n"
+      "        - [0.0, -1.0, 0.0, 0.0]\n"
+      "        - [0.0, 0.0, -1.0, 0.0]\n"
+      "        - [1.0, 0.0, 0.0, -0.05]\n"
+      "        - [0.0, 0.0, 0.0, 1.0]\n"
+      "      timeshift_cam_imu: 0.0\n"
+      "  imu: {accelerometer_noise_density: 2.0e-3, accelerometer_random_walk: 3.0e-3,\n"
+      "        gyroscope_noise_density: 1.6968e-4, gyroscope_random_walk: 1.9393e-5, update_rate: 200.0}\n"
+      "threads:\n"
+      "  imu: {priority: 0}\n"
+      "  camera: {priority: 0}\n"
+      "  frontend: {priority: 0}\n"
+      "  estimator: {priority: 0}\n"
+      "  publisher: {priority: 0}\n"
+      "can: {enabled: true, interface: vcan0, base_id: 0x300, pose_rate_hz: 200, twist_rate_hz: 50}\n");
+}
+
+// systemd's notify socket, played by this test (abstract name).
+class NotifySocket {
+ public:
+  NotifySocket() : name_("@vio/live_hil/" + std::to_string(::getpid())) {
+    fd_ = ::socket(AF_UNIX, SOCK_DGRAM | SOCK_CLOEXEC, 0);
+    sockaddr_un addr{};
+    addr.sun_family = AF_UNIX;
+    std::memcpy(addr.sun_path, name_.data(), name_.size());
+    addr.sun_path[0] = '\0';
+    const auto len = static_cast<socklen_t>(offsetof(sockaddr_un, sun_path) + name_.size());
+    bound_ = ::bind(fd_, reinterpret_cast<const sockaddr*>(&addr), len) == 0;
+  }
+  ~NotifySocket() { ::close(fd_); }
+  NotifySocket(const NotifySocket&) = delete;
+  NotifySocket& operator=(const NotifySocket&) = delete;
+  const std::string& name() const { return name_; }
+  bool bound() const { return bound_; }
+  // The first message containing `what` within timeout_ms, or "".
+  std::string wait_for(const std::string& what, std::int64_t timeout_ms) {
+    const std::int64_t end = rt::monotonic_now_ns() + timeout_ms * kMs;
+    while (rt::monotonic_now_ns() < end) {
+      pollfd p{fd_, POLLIN, 0};
+      if (::poll(&p, 1, 100) != 1) continue;
+      char buf[4096];
+      const ssize_t n = ::recv(fd_, buf, sizeof buf, 0);
+      if (n <= 0) continue;
+      const std::string msg(buf, static_cast<std::size_t>(n));
+      if (msg.find(what) != std::string::npos) return msg;
+    }
+    return "";
+  }
+
+ private:
+  std::string name_;
+  int fd_ = -1;
+  bool bound_ = false;
+};
+
+pid_t spawn(const std::vector<std::string>& args, const std::vector<std::string>& env_extra, const fs::path& out_file) {
+  std::vector<std::string> argv_s{kFirmware};
+  argv_s.insert(argv_s.end(), args.begin(), args.end());
+  std::vector<char*> argv;
+  for (auto& a : argv_s) argv.push_back(a.data());
+  argv.push_back(nullptr);
+  std::vector<std::string> env_s(env_extra);
+  for (char** e = environ; *e != nullptr; ++e) env_s.emplace_back(*e);
+  std::vector<char*> envp;
+  for (auto& e : env_s) envp.push_back(e.data());
+  envp.push_back(nullptr);
+  posix_spawn_file_actions_t fa;
+  posix_spawn_file_actions_init(&fa);
+  posix_spawn_file_actions_addopen(&fa, 1, out_file.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+  posix_spawn_file_actions_adddup2(&fa, 1, 2);
+  pid_t pid = -1;
+  if (posix_spawn(&pid, kFirmware, &fa, nullptr, argv.data(), envp.data()) != 0) pid = -1;
+  posix_spawn_file_actions_destroy(&fa);
+  return pid;
+}
+
+// Exit code, or -1 (killed after timeout_ms) / -2 (signalled).
+int wait_exit(pid_t pid, std::int64_t timeout_ms) {
+  const std::int64_t end = rt::monotonic_now_ns() + timeout_ms * kMs;
+  int status = 0;
+  while (rt::monotonic_now_ns() < end) {
+    const pid_t r = ::waitpid(pid, &status, WNOHANG);
+    if (r == pid) return WIFEXITED(status) ? WEXITSTATUS(status) : -2;
+    rt::sleep_for_ns(20 * kMs);
+  }
+  ::kill(pid, SIGKILL);
+  (void)::waitpid(pid, &status, 0);
+  return -1;
+}
+
+int sh(const std::string& cmd) {
+  const int rc = std::system(cmd.c_str());
+  return WIFEXITED(rc) ? WEXITSTATUS(rc) : -1;
+}
+
+class FirmwareLiveHil : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    if (geteuid() != 0 || !fs::exists("/dev/uhid") || access(kVideo, F_OK) != 0 || access(kFirmware, X_OK) != 0 ||
+        access(kCandump, X_OK) != 0) {
+      GTEST_SKIP() << "needs root, /dev/uhid, vivid's /dev/video0, vio-firmware and candump: run through "
+                      "tests/hil/run-guest.sh (tests/hil/CMakeLists.txt, hil.firmware_live)";
+    }
+    std::ofstream(dir_ / "live.yaml") << live_config();
+  }
+  fs::path dir_ = "/tmp";
+};
+
+TEST_F(FirmwareLiveHil, RunsOnVividUhidAndVcanUntilSigterm) {
+  VirtualImu imu;
+  ASSERT_TRUE(imu.ok());
+  ASSERT_FALSE(VirtualImu::hidraw_path().empty()) << "no hidraw node for the uhid device";
+  imu.start_emitting();
+  // candump -L: "(t) vcan0 300#..." per frame; started before the firmware.
+  ASSERT_EQ(sh(std::string(kCandump) + " -L vcan0 > /tmp/live-candump.log 2>&1 & echo $! > /tmp/candump.pid"), 0);
+  rt::sleep_for_ns(300 * kMs);
+
+  NotifySocket notify;
+  ASSERT_TRUE(notify.bound());
+  const fs::path out = dir_ / "live-out.txt";
+  const fs::path stats = dir_ / "live-stats.json";
+  const std::int64_t t_spawn = rt::monotonic_now_ns();
+  const pid_t pid = spawn({"--config", (dir_ / "live.yaml").string(), "--stats-out", stats.string()},
+                          {"NOTIFY_SOCKET=" + notify.name()}, out);
+  ASSERT_GT(pid, 0);
+  const std::string ready = notify.wait_for("READY=1", 60'000);
+  EXPECT_FALSE(ready.empty()) << "no READY=1 within 60 s; output:\n" << read_file(out);
+  std::printf("READY after %.1f s: %s\n", rt::ms_from_ns(rt::monotonic_now_ns() - t_spawn) * 1e-3, ready.c_str());
+  rt::sleep_for_ns(5000 * kMs);
+  ASSERT_EQ(::kill(pid, SIGTERM), 0);
+  const int rc = wait_exit(pid, 30'000);
+  rt::sleep_for_ns(300 * kMs);  // candump reads what is still queued
+  (void)sh("kill $(cat /tmp/candump.pid)");
+  imu.stop_emitting();
+  const std::string output = read_file(out);
+  std::printf("--- vio-firmware output ---\n%s---\n", output.c_str());
+  ASSERT_EQ(rc, 0) << "exit after SIGTERM";
+
+  const std::string json = read_file(stats);
+  const double imu_in = json_number(json, "imu_in");
+  const double frames_in = json_number(json, "frames_in");
+  const double can_out = json_number(json, "can_frames_out");
+  EXPECT_GT(imu_in, 0.0) << json;
+  EXPECT_GT(frames_in, 0.0) << json;
+  EXPECT_GT(can_out, 0.0) << json;
+
+  std::ifstream dump("/tmp/live-candump.log");
+  std::size_t ours = 0, state = 0, other = 0;
+  for (std::string line; std::getline(dump, line);) {
+    std::smatch m;
+    if (std::regex_search(line, m, std::regex(" vcan0 ([0-9A-F]{3})#"))) {
+      const int id = std::stoi(m[1].str(), nullptr, 16);
+      if (id >= 0x300 && id <= 0x322) ++ours;
+      if (id == 0x300) ++state;
+    } else {
+      ++other;
+    }
+  }
+  std::printf("stats: imu_in %.0f, frames_in %.0f, frames_dropped %.0f, poses_out %.0f, can_frames_out %.0f, "
+              "can_frames_failed %.0f; candump: %zu VIO frames (%zu VIO_State), %zu other lines\n",
+              imu_in, frames_in, json_number(json, "frames_dropped"), json_number(json, "poses_out"), can_out,
+              json_number(json, "can_frames_failed"), ours, state, other);
+  EXPECT_GT(state, 0U) << "candump saw no VIO_State on vcan0";
+  EXPECT_LE(static_cast<double>(ours), can_out) << "candump saw more than was sent";
+  EXPECT_GE(static_cast<double>(ours), 0.9 * can_out) << "frames counted as sent but not on the bus";
+}
+
+TEST_F(FirmwareLiveHil, RecordingOfLiveSensorsReplays) {
+  VirtualImu imu;
+  ASSERT_TRUE(imu.ok());
+  imu.start_emitting();
+  const fs::path rec = dir_ / "live-rec";
+  std::error_code ec;
+  fs::remove_all(rec, ec);
+  const fs::path out = dir_ / "rec-out.txt";
+  const fs::path stats = dir_ / "rec-stats.json";
+  const pid_t pid = spawn({"--config", (dir_ / "live.yaml").string(), "--record", rec.string(), "--duration", "4",
+                           "--stats-out", stats.string()},
+                          {}, out);
+  ASSERT_GT(pid, 0);
+  const int rc = wait_exit(pid, 90'000);
+  imu.stop_emitting();
+  std::printf("--- vio-firmware --record output ---\n%s---\n", read_file(out).c_str());
+  ASSERT_EQ(rc, 0);
+  const std::string json = read_file(stats);
+
+  const EurocDataset ds = EurocDataset::open(rec);
+  const std::size_t n_imu = ds.imu().size();
+  const std::size_t n_frames = ds.cam0().frames().size();
+  std::printf("recording: %zu IMU rows, %zu frames; stats imu_in %.0f frames_in %.0f\n", n_imu, n_frames,
+              json_number(json, "imu_in"), json_number(json, "frames_in"));
+  ASSERT_GT(n_imu, 50U);
+  ASSERT_GT(n_frames, 3U);
+  EXPECT_EQ(static_cast<double>(n_imu), json_number(json, "imu_recorded")) << json;
+  EXPECT_EQ(static_cast<double>(n_frames), json_number(json, "frames_recorded")) << json;
+  EXPECT_EQ(ds.cam0().info().width_px, 320);
+  EXPECT_EQ(ds.cam0().info().height_px, 180);
+  // The virtual IMU's values (pattern(): gyro (k, -k, 1234), accel (-100, 200, 2048) in LSB), scaled
+  // by its feature report, body axes = sensor axes.
+  for (std::size_t k = 0; k < n_imu; ++k) {
+    const auto& r = ds.imu()[k];
+    if (k > 0) {
+      ASSERT_GT(r.t_ns, ds.imu()[k - 1].t_ns);
+    }
+    ASSERT_DOUBLE_EQ(r.gyro_rps[0], -r.gyro_rps[1]) << "row " << k;
+    ASSERT_NEAR(r.gyro_rps[2], 1234 * 1.064225e-3, 1e-9) << "row " << k;
+    ASSERT_NEAR(r.accel_mps2[0], -100 * 4.788403e-3, 1e-9) << "row " << k;
+    ASSERT_NEAR(r.accel_mps2[2], 2048 * 4.788403e-3, 1e-9) << "row " << k;
+  }
+  const cv::Mat first = ds.cam0().load_image(0);
+  EXPECT_EQ(first.cols, 320);
+  EXPECT_EQ(first.rows, 180);
+  double lo = 0, hi = 0;
+  cv::minMaxLoc(first, &lo, &hi);
+  EXPECT_LT(lo, hi) << "vivid's test pattern is not a flat image";
+  // Frame times lie within the IMU's span give or take a frame (the recording replays merged).
+  EXPECT_GT(ds.cam0().frames().back().t_ns, ds.imu().front().t_ns);
+
+  // The recording replays: calibration from its sensor.yaml, every row through the pipeline.
+  const fs::path rstats = dir_ / "replay-stats.json";
+  const fs::path rout = dir_ / "replay-out.txt";
+  const pid_t rp = spawn({"--replay", rec.string(), "--speed", "max", "--stats-out", rstats.string()}, {}, rout);
+  ASSERT_GT(rp, 0);
+  const int rrc = wait_exit(rp, 180'000);
+  std::printf("--- vio-firmware --replay output ---\n%s---\n", read_file(rout).c_str());
+  ASSERT_EQ(rrc, 0);
+  const std::string rjson = read_file(rstats);
+  EXPECT_EQ(json_number(rjson, "imu_in"), static_cast<double>(n_imu)) << rjson;
+  EXPECT_EQ(json_number(rjson, "frames_in"), static_cast<double>(n_frames)) << rjson;
+  EXPECT_EQ(json_number(rjson, "imu_dropped"), 0.0) << rjson;
+}
+
+}  // namespace
+}  // namespace vio::drivers
