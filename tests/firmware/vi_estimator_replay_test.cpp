@@ -52,6 +52,36 @@ TEST(VisualInertialEstimatorReplay, CorridorBeatsDeadReckoningAndSaysWhatItIs) {
   fs::remove_all(dir);
 }
 
+// Stereo: the replay camera delivers cam0 + cam1 in one frame (FrameInfo::views = 2), as a stereo
+// module on one V4L2 device does; the baseline fixes the scale that a straight, steady drive leaves
+// weakly observable to a monocular estimator.
+TEST(VisualInertialEstimatorReplay, StereoCorridor) {
+  tools::SimulationConfig c = tools::default_simulation_config();
+  c.profile = "corridor";
+  c.duration_s = 15.0;
+  c.seed = 1;
+  c.stereo = true;
+  const fs::path dir = simulate("vio_fw_vi_stereo_corridor", c);
+  const core::ImuNoise noise = noise_of(dir);
+  VisualInertialEstimatorConfig vc;
+  vc.static_init.window_s = 0.5;
+  const core::CameraCalibration cam1 = cam1_of(dir);
+  rt::LatestValue<StateSnapshot> s_state;
+  VisualInertialEstimator stereo(vc, noise, cam0_of(dir), s_state, &cam1);
+  const ReplayResult s = replay(dir, stereo, s_state, noise, true);
+  print("stereo", s);
+  rt::LatestValue<StateSnapshot> m_state;
+  VisualInertialEstimator mono(vc, noise, cam0_of(dir), m_state);
+  const ReplayResult m = replay(dir, mono, m_state, noise, false);
+  print("mono, same recording", m);
+  ASSERT_GT(s.matched, 1000U);
+  EXPECT_LT(s.ate_rmse_m, 0.15);
+  EXPECT_GT(status_share(s.publisher, EstimatorStatus::tracking), 0.8);
+  EXPECT_EQ(stereo.counters().resets, 0U);
+  EXPECT_EQ(stereo.counters().frames_rejected, mono.counters().frames_rejected);
+  fs::remove_all(dir);
+}
+
 // No still window: EuRoC V1_02's real flight from 20 s on (the MAV is airborne), rendered by vio-sim.
 // The estimator waits moving_start_after_s for stillness, then starts from the mean specific force.
 TEST(VisualInertialEstimatorReplay, StartsWhileMoving) {

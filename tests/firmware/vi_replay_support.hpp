@@ -48,7 +48,7 @@ inline double status_share(const PosePublisherStats& s, EstimatorStatus st) {
 }
 
 inline ReplayResult replay(const fs::path& dir, SampleSink& estimator, rt::LatestValue<StateSnapshot>& state,
-                    const core::ImuNoise& noise) {
+                    const core::ImuNoise& noise, bool stereo = false) {
   ReplayResult r;
   const auto ds = std::make_shared<const drivers::EurocDataset>(drivers::EurocDataset::open(dir));
   drivers::ReplayClockOptions clock_options;
@@ -56,7 +56,9 @@ inline ReplayResult replay(const fs::path& dir, SampleSink& estimator, rt::Lates
   clock_options.max_imu_lead_ns = 100 * kMs;
   drivers::ReplayClock clock(clock_options);
   drivers::ReplayImu imu(ds, clock);
-  drivers::ReplayCamera camera(ds, clock);
+  drivers::ReplayCameraOptions camera_options;
+  camera_options.stereo = stereo;
+  drivers::ReplayCamera camera(ds, clock, camera_options);
   PosePublisher publisher(state, noise, nullptr, PoseCanConfig{});
   SensorPipelineConfig config;
   config.lossless = true;
@@ -110,6 +112,13 @@ inline void print(const char* what, const ReplayResult& r) {
 // T_i_c of cam0 relative to the IMU (EuRoC stores both relative to the body frame B).
 inline core::CameraCalibration cam0_of(const fs::path& dir) {
   EurocCamera cam = load_euroc_camera(dir / "mav0" / "cam0" / "sensor.yaml");
+  const EurocImu imu = load_euroc_imu(dir / "mav0" / "imu0" / "sensor.yaml");
+  cam.calibration.T_i_c = imu.T_B_i.inverse() * cam.T_B_c;
+  return cam.calibration;
+}
+// cam1 likewise (stereo datasets).
+inline core::CameraCalibration cam1_of(const fs::path& dir) {
+  EurocCamera cam = load_euroc_camera(dir / "mav0" / "cam1" / "sensor.yaml");
   const EurocImu imu = load_euroc_imu(dir / "mav0" / "imu0" / "sensor.yaml");
   cam.calibration.T_i_c = imu.T_B_i.inverse() * cam.T_B_c;
   return cam.calibration;

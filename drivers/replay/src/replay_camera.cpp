@@ -30,6 +30,25 @@ ReplayCamera::ReplayCamera(std::shared_ptr<const EurocDataset> dataset, ReplayCl
                                 std::to_string(options_.buffer_count));
   }
   if (cam().frames().size() >= UINT32_MAX) throw std::invalid_argument("ReplayCamera: too many frames");
+  if (options_.stereo) {
+    if (options_.camera != 0 || dataset_->camera_count() < 2) {
+      throw std::invalid_argument("ReplayCamera: stereo needs cam0 and cam1; dataset '" + dataset_->mav0().string() +
+                                  "' has " + std::to_string(dataset_->camera_count()) + " camera(s)");
+    }
+    const EurocCamera& c1 = dataset_->camera(1);
+    if (c1.info().width_px != cam().info().width_px || c1.info().height_px != cam().info().height_px) {
+      throw std::invalid_argument("ReplayCamera: stereo needs cam0 and cam1 of one size");
+    }
+    // Both lists are in time order: pair equal stamps in one pass.
+    const auto& f0 = cam().frames();
+    const auto& f1 = c1.frames();
+    pair_.assign(f0.size(), kNoPair);
+    std::size_t j = 0;
+    for (std::size_t k = 0; k < f0.size(); ++k) {
+      while (j < f1.size() && f1[j].t_ns < f0[k].t_ns) ++j;
+      if (j < f1.size() && f1[j].t_ns == f0[k].t_ns) pair_[k] = static_cast<std::uint32_t>(j);
+    }
+  }
   const auto& frames = cam().frames();
   slot_ = clock_.register_camera(frames.empty() ? ReplayClock::kInfinity : frames.front().t_ns);
 }
@@ -65,7 +84,8 @@ hal::IoStatus ReplayCamera::start() {
   if (running_.load(std::memory_order_acquire)) return hal::IoStatus::ok;
   if (!pool_) {
     const EurocCameraInfo& info = cam().info();
-    const std::size_t bytes = static_cast<std::size_t>(info.width_px) * static_cast<std::size_t>(info.height_px);
+    const std::size_t bytes = static_cast<std::size_t>(info.width_px) * static_cast<std::size_t>(info.height_px) *
+                              (options_.stereo ? 2U : 1U);
     try {
       pool_ = std::make_unique<rt::BufferPool>(options_.buffer_count, bytes);
       ready_ = std::make_unique<rt::SpscRing<Ready, kRingSize>>();
@@ -126,7 +146,18 @@ void ReplayCamera::loader_main() {
     }
     if (!buffer) break;  // stopping
     try {
-      cam().load_image_into(k, pool_->buffer(*buffer));
+      const std::span<std::uint8_t> dst = pool_->buffer(*buffer);
+      if (options_.stereo) {
+        if (pair_[k] == kNoPair) {
+          throw EurocFormatError((cam().folder() / "data.csv").string() + ": frame " + std::to_string(frames[k].t_ns) +
+                                 " has no cam1 image of the same stamp (stereo replay pairs by timestamp)");
+        }
+        const std::size_t half = dst.size() / 2;
+        cam().load_image_into(k, dst.first(half));
+        dataset_->camera(1).load_image_into(pair_[k], dst.subspan(half));
+      } else {
+        cam().load_image_into(k, dst);
+      }
     } catch (const std::exception& e) {  // EurocFormatError, cv::Exception, bad_alloc
       (void)pool_->release(*buffer);
       errors_.fetch_add(1, std::memory_order_relaxed);
@@ -174,6 +205,8 @@ hal::IoStatus ReplayCamera::acquire(hal::Frame& out, int64_t timeout_ns) {
         out.info.height = static_cast<std::uint32_t>(info.height_px);
         out.info.stride_bytes = out.info.width;
         out.info.format = hal::PixelFormat::grey8;
+        out.info.views = options_.stereo ? 2 : 1;
+        out.info.view_offset_bytes = options_.stereo ? out.info.width * out.info.height : 0U;
         out.buffer_index = ready.buffer;
         out.data = bytes.data();
         out.size_bytes = bytes.size();

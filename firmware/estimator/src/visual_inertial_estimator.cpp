@@ -31,17 +31,26 @@ core::ImuMeasurement to_measurement(const hal::ImuSample& s) {
 // Publish every this many IMU samples while dead-reckoning (the publisher propagates in between).
 constexpr int kDeadReckoningPublishEvery = 4;
 
+
+core::FrontEnd make_front_end(const core::FrontEndConfig& config, const core::CameraCalibration& cam0,
+                              const core::CameraCalibration* cam1) {
+  if (cam1 == nullptr) return core::FrontEnd(config, cam0);
+  return core::FrontEnd(config, core::StereoRig{cam0, *cam1});
+}
+
 }  // namespace
 
 VisualInertialEstimator::VisualInertialEstimator(const VisualInertialEstimatorConfig& config, const core::ImuNoise& noise,
-                                                 const core::CameraCalibration& cam0, rt::LatestValue<StateSnapshot>& out)
+                                                 const core::CameraCalibration& cam0, rt::LatestValue<StateSnapshot>& out,
+                                                 const core::CameraCalibration* cam1)
     : config_(config),
       noise_(noise),
       cam0_(cam0),
+      stereo_(cam1 != nullptr),
       out_(out),
       initializer_(with_gauge(config.static_init), noise),
-      front_end_(config.front_end, cam0),
-      smoother_(config.smoother, noise, cam0),
+      front_end_(make_front_end(config.front_end, cam0, cam1)),
+      smoother_(config.smoother, noise, cam0, cam1),
       dead_reckoning_(smoother_.effective_noise()) {
   tracked_.features.reserve(2 * config.front_end.detector.max_features + 16);
 }
@@ -190,8 +199,16 @@ void VisualInertialEstimator::on_frame(const hal::Frame& frame) noexcept {
     const Eigen::Matrix3d R_i_c = cam0_.T_i_c.linear();
     R_c1_c0 = R_i_c.transpose() * R_i0_i1.transpose() * R_i_c;
   }
+  // The second view of a stereo frame, also without a copy.
+  const bool two_views = stereo_ && frame.info.views == 2 &&
+                         frame.size_bytes >= static_cast<std::size_t>(frame.info.view_offset_bytes) +
+                                                 static_cast<std::size_t>(frame.info.stride_bytes) * frame.info.height;
+  const cv::Mat img1 = two_views ? cv::Mat(static_cast<int>(frame.info.height), static_cast<int>(frame.info.width), CV_8UC1,
+                                           const_cast<std::uint8_t*>(frame.data) + frame.info.view_offset_bytes,
+                                           frame.info.stride_bytes)
+                                 : cv::Mat();
   try {
-    front_end_.process(frame.info.t_ns, img, nullptr, R_c1_c0, tracked_);
+    front_end_.process(frame.info.t_ns, img, two_views ? &img1 : nullptr, R_c1_c0, tracked_);
   } catch (const std::exception&) {
     frames_rejected_.fetch_add(1, std::memory_order_relaxed);  // wrong size or time going backwards
     return;

@@ -29,6 +29,12 @@ struct FrameInfo {
   std::uint32_t height = 0;        // rows
   std::uint32_t stride_bytes = 0;  // bytes from one row to the next (>= width * bytes_per_pixel)
   PixelFormat format = PixelFormat::grey8;
+  // A stereo pair delivered in one buffer, as stereo camera modules do over one V4L2 device
+  // (side by side: view_offset_bytes = width * bytes per pixel; one above the other: stride * height).
+  // views == 2: view 0 (cam0) starts at data, view 1 (cam1) at data + view_offset_bytes; each view
+  // is width x height pixels with stride_bytes from row to row.
+  std::uint8_t views = 1;
+  std::uint32_t view_offset_bytes = 0;
 };
 
 // A view into one buffer of the camera's pool. data stays valid until release(buffer_index) or

@@ -68,10 +68,12 @@ struct VisualInertialEstimatorCounters {
 
 class VisualInertialEstimator final : public SampleSink {
  public:
-  // cam1 is accepted for the calibration's sake but frames are monocular (the pipeline has one
-  // camera stream). Throws std::invalid_argument on unusable calibration or configuration.
+  // cam1 (optional) makes it stereo: frames with two views (hal::FrameInfo::views) are matched
+  // cam0 -> cam1 and both observations enter the smoother; single-view frames still work (mono).
+  // Throws std::invalid_argument on unusable calibration or configuration.
   VisualInertialEstimator(const VisualInertialEstimatorConfig& config, const core::ImuNoise& noise,
-                          const core::CameraCalibration& cam0, rt::LatestValue<StateSnapshot>& out);
+                          const core::CameraCalibration& cam0, rt::LatestValue<StateSnapshot>& out,
+                          const core::CameraCalibration* cam1 = nullptr);
   ~VisualInertialEstimator() override;
 
   void on_imu(const hal::ImuSample& sample) noexcept override;
@@ -98,6 +100,7 @@ class VisualInertialEstimator final : public SampleSink {
   VisualInertialEstimatorConfig config_;
   core::ImuNoise noise_;
   core::CameraCalibration cam0_;
+  bool stereo_ = false;
   rt::LatestValue<StateSnapshot>& out_;
   core::StaticInitializer initializer_;
   core::FrozenFrameDetector frozen_;

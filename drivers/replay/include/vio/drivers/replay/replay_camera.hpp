@@ -23,6 +23,7 @@
 #include <mutex>
 #include <string>
 #include <thread>
+#include <vector>
 
 #include "vio/drivers/replay/euroc_dataset.hpp"
 #include "vio/drivers/replay/replay_clock.hpp"
@@ -34,6 +35,10 @@ namespace vio::drivers {
 
 struct ReplayCameraOptions {
   std::size_t camera = 0;           // 0 = cam0, 1 = cam1
+  // Deliver cam0 and cam1 as one stereo frame (FrameInfo::views = 2, cam1's image right after
+  // cam0's in the buffer), pairing the images by timestamp. A cam0 frame without a cam1 image of
+  // the same stamp is skipped and counted in stats().errors. Needs camera = 0 and a cam1.
+  bool stereo = false;
   std::uint32_t buffer_count = 8;   // 2 .. kMaxBuffers
   static constexpr std::uint32_t kMaxBuffers = 64;
 };
@@ -67,10 +72,12 @@ class ReplayCamera final : public hal::Camera {
   void drain_ready();
   void set_error(const std::string& message);
   const EurocCamera& cam() const { return dataset_->camera(options_.camera); }
+  static constexpr std::uint32_t kNoPair = UINT32_MAX;
 
   std::shared_ptr<const EurocDataset> dataset_;
   ReplayClock& clock_;
   ReplayCameraOptions options_;
+  std::vector<std::uint32_t> pair_;  // stereo: cam1 frame of each cam0 frame (kNoPair: none)
   std::size_t slot_ = 0;
 
   std::unique_ptr<rt::BufferPool> pool_;
