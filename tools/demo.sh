@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # make demo: the main job on an embedded default. vio-sim generates a EuRoC-format dataset (a wheeled
-# robot in a corridor, 20 s, fixed seed: every machine replays the same bytes); vio-firmware replays
+# robot in a corridor, 20 s, stereo, fixed seed: every machine replays the same bytes); vio-firmware replays
 # it through the real-time pipeline, once as fast as it goes and once in real time (for honest
 # latencies), writing the CAN log and the trajectory; vio-eval scores the trajectory against the
 # simulator's exact ground truth.
@@ -8,13 +8,13 @@ set -euo pipefail
 BUILD=${1:-build/release}
 BIN=$BUILD/bin
 OUT=$BUILD/demo
-DATASET=$OUT/corridor-20s
+DATASET=$OUT/corridor-20s-stereo
 mkdir -p "$OUT"
 
 if [ ! -f "$DATASET/.complete" ]; then
-  echo "== 1. generating the demo dataset: vio-sim --profile corridor --duration 20 --seed 1"
+  echo "== 1. generating the demo dataset: vio-sim --profile corridor --duration 20 --seed 1 --stereo"
   rm -rf "$DATASET"
-  "$BIN/vio-sim" --out "$DATASET" --profile corridor --duration 20 --seed 1
+  "$BIN/vio-sim" --out "$DATASET" --profile corridor --duration 20 --seed 1 --stereo
   touch "$DATASET/.complete"
 else
   echo "== 1. demo dataset already generated: $DATASET"
@@ -52,7 +52,7 @@ echo "== 5. one pose epoch from the CAN log (epoch 2000, 10 s in), decoded by th
 awk '/ 300#/ { n++ } n == 2000' "$OUT/can.log" | "$BIN/vio-can-decode-candump" | grep -v '^summary'
 
 echo
-echo "Estimator: static start, then monocular visual-inertial smoothing (front end + fixed-lag smoother);"
-echo "status inertial_only whenever vision does not support the state. A straight corridor at nearly"
-echo "constant speed leaves monocular scale weakly observable, which is most of the ATE above."
+echo "Estimator: static start, then stereo visual-inertial smoothing (front end + fixed-lag smoother);"
+echo "status inertial_only whenever vision does not support the state. (--mono replays cam0 only: a"
+echo "straight corridor at nearly constant speed leaves monocular scale weakly observable.)"
 echo "Files: $OUT (stats-*.json, trajectory.tum, can.log, eval.json, eval.png)."

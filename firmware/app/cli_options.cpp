@@ -7,7 +7,7 @@
 namespace vio::firmware {
 
 const char* cli_usage() {
-  return "usage: vio-firmware --replay DIR [--config FILE] [--speed 1|N|max] [--trajectory-out F.tum]\n"
+  return "usage: vio-firmware --replay DIR [--config FILE] [--speed 1|N|max] [--mono] [--trajectory-out F.tum]\n"
          "                    [--can-log F.log] [--stats-out F.json] [--quiet]\n"
          "       vio-firmware --config FILE [--record DIR] [--duration S] [--trajectory-out F.tum]\n"
          "                    [--can-log F.log] [--stats-out F.json] [--quiet]      (live sensors)\n"
@@ -18,6 +18,7 @@ const char* cli_usage() {
          "                      given, replaces the dataset's sensor.yaml; threads, CAN ids and rates apply\n"
          "  --check-config FILE validate FILE, print the resolved configuration and exit\n"
          "  --speed S           1 = real time (default), N = N times faster, max = as fast as possible\n"
+         "  --mono              replay cam0 only, also when the dataset has cam1 (stereo is the default then)\n"
          "  --trajectory-out F  write every published pose as TUM lines (t x y z qx qy qz qw)\n"
          "  --can-log F         write the CAN frames in candump -l format (live: instead of can.interface)\n"
          "  --stats-out F       write run statistics as one JSON object at exit\n"
@@ -47,6 +48,10 @@ CliParse parse_cli(const std::vector<std::string>& args) {
     }
     if (a == "--quiet") {
       o.quiet = true;
+      continue;
+    }
+    if (a == "--mono") {
+      o.mono = true;
       continue;
     }
     std::string* target = nullptr;

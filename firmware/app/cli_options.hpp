@@ -21,6 +21,7 @@ struct CliOptions {
   std::string record_dir;      // live only: write the camera + IMU streams here as a EuRoC dataset
   double duration_s = 0.0;     // > 0: stop after this many seconds of running (as on SIGTERM)
   bool quiet = false;
+  bool mono = false;           // replay cam0 only even when the dataset has cam1
 };
 
 struct CliParse {

@@ -95,7 +95,8 @@ int run(const vio::firmware::CliOptions& opt) {
   std::unique_ptr<firmware::VisualInertialEstimator> estimator_owner;
   try {
     estimator_owner =
-        std::make_unique<firmware::VisualInertialEstimator>(estimator_config, noise, sources.calibration().cam0, state);
+        std::make_unique<firmware::VisualInertialEstimator>(estimator_config, noise, sources.calibration().cam0, state,
+                                                            sources.calibration().cam1 ? &*sources.calibration().cam1 : nullptr);
   } catch (const std::exception& e) {
     std::fprintf(stderr, "vio-firmware: estimator: %s\n", e.what());
     return firmware::kExitConfig;

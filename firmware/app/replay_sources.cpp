@@ -24,7 +24,7 @@ class ReplaySources final : public SensorSources {
         options_(options),
         clock_(clock_options(options.speed)),
         imu_(dataset_, clock_),
-        camera_(dataset_, clock_) {}
+        camera_(dataset_, clock_, camera_options(*dataset_, calibration_)) {}
 
   // The CAN log is opened after the rest, so a bad dataset leaves no empty log behind.
   void open_can_log(const std::string& interface) {
@@ -41,7 +41,7 @@ class ReplaySources final : public SensorSources {
     return "replaying " + options_.replay_dir + " at " +
            (options_.speed > 0.0 ? std::to_string(options_.speed) + "x" : std::string("max speed")) + " (" +
            std::to_string(dataset_->imu().size()) + " IMU samples, " + std::to_string(dataset_->cam0().frames().size()) +
-           " frames of cam0)";
+           " frames of " + (calibration_.cam1 ? "cam0+cam1, stereo)" : "cam0)");
   }
   std::string start_failure_detail() const override { return ""; }
   double data_span_s(const SensorPipelineStats& ps, double /*wall_s*/) const override {
@@ -56,6 +56,14 @@ class ReplaySources final : public SensorSources {
   }
 
  private:
+  // Stereo when the dataset and the calibration both have cam1 (cam1 is dropped otherwise, so the
+  // estimator is told the truth); --mono forces cam0 only.
+  drivers::ReplayCameraOptions camera_options(const drivers::EurocDataset& ds, ReplayCalibration& cal) const {
+    drivers::ReplayCameraOptions o;
+    o.stereo = !options_.mono && cal.cam1.has_value() && ds.camera_count() >= 2;
+    if (!o.stereo) cal.cam1.reset();
+    return o;
+  }
   static drivers::ReplayClockOptions clock_options(double speed) {
     drivers::ReplayClockOptions o;
     o.speed = speed > 0.0 ? speed : drivers::ReplayClockOptions::kMaxSpeed;

@@ -65,6 +65,8 @@ void PosePublisher::take_over(const StateSnapshot& s) noexcept {
   propagator_.reset(nav, bias, cov);
   status_ = s.status;
   reset_counter_ = s.reset_counter;
+  tracked_features_ = s.tracked_features;
+  inliers_ = s.inliers;
   have_state_ = true;
 
   auto& b = *buffers_;
@@ -93,6 +95,8 @@ void PosePublisher::on_imu(const hal::ImuSample& sample, std::int64_t read_mono_
   pose.t_ns = sample.t_ns;
   pose.status = to_can_status(status_);
   pose.reset_counter = reset_counter_;
+  pose.tracked_features = tracked_features_;  // of the estimator's newest frame
+  pose.inliers = inliers_;
   if (have_state_) {
     propagator_.add(m);
     const core::NavState& x = propagator_.state();

@@ -75,6 +75,8 @@ class PosePublisher final : public ImuObserver {
   bool have_state_ = false;
   EstimatorStatus status_ = EstimatorStatus::initialising;
   std::uint8_t reset_counter_ = 0;
+  std::uint32_t tracked_features_ = 0;
+  std::uint32_t inliers_ = 0;
 
   std::atomic<std::uint64_t> epochs_{0}, poses_{0}, can_out_{0}, can_failed_{0}, not_queued_{0}, resets_{0};
   std::array<std::atomic<std::uint64_t>, 4> by_status_{};
