@@ -63,3 +63,15 @@ vio_add_fuzzer(hid_imu_report_fuzz
   SOURCES fuzz/hid_imu_report_fuzz.cpp
   LIBS vio::drivers_hid_imu
   CORPUS ${PROJECT_SOURCE_DIR}/tests/fuzz/corpus/hid_imu_report_fuzz)
+
+# spi_imu (Icm42688 on spidev; FIFO codec, register table, rest check). The chip is scripted behind
+# SpiDevice (spi_imu_fake_chip.hpp); the tests against an emulated chip behind a fake SPI
+# controller in a qemu guest are in tests/hil/.
+vio_add_test(icm42688_fifo_test LABELS unit SOURCES icm42688_fifo_test.cpp LIBS vio::drivers_spi_imu)
+vio_add_test(icm42688_config_test LABELS unit SOURCES icm42688_config_test.cpp LIBS vio::drivers_spi_imu)
+vio_add_test(icm42688_test LABELS unit SOURCES icm42688_test.cpp
+  LIBS vio::drivers_spi_imu vio::drivers_fake vio::rt_alloc_guard)
+vio_add_fuzzer(icm42688_fifo_fuzz
+  SOURCES fuzz/icm42688_fifo_fuzz.cpp
+  LIBS vio::drivers_spi_imu vio::drivers_fake
+  CORPUS ${PROJECT_SOURCE_DIR}/tests/fuzz/corpus/icm42688_fifo_fuzz)

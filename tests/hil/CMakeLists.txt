@@ -60,6 +60,20 @@ add_test(NAME hil.v4l2
 set_tests_properties(hil.v4l2 PROPERTIES
   LABELS hil SKIP_RETURN_CODE 77 TIMEOUT 660 RUN_SERIAL TRUE)
 
+# SPI IMU: Icm42688 over the kernel's spidev against the project's emulated ICM-42688-P
+# (kmod/spi-icm42688-sim.c, a virtual SPI controller; Debian's kernel has none), built out of tree
+# by build-spi-icm42688-sim.sh against linux-headers (cached in the build tree; exit 77, skipped,
+# when the headers are missing), insmodded in the guest with --ko. Poll mode: no data-ready line.
+add_executable(spi_imu_hil_test spi_imu_hil_test.cpp)
+vio_target_defaults(spi_imu_hil_test)
+target_link_libraries(spi_imu_hil_test PRIVATE vio::drivers_spi_imu vio::rt_alloc_guard GTest::gtest GTest::gtest_main)
+add_test(NAME hil.spi_imu
+  COMMAND bash -c "bash \"$0\"/build-spi-icm42688-sim.sh \"$1\" && exec bash \"$0\"/run-guest.sh --work \"$2\" --timeout \"$3\" --ko \"$1\"/spi-icm42688-sim.ko spi_imu=\"$4\""
+    ${CMAKE_CURRENT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/spi-icm42688-sim ${CMAKE_CURRENT_BINARY_DIR}/spi-imu-guest
+    ${VIO_HIL_TIMEOUT_S} $<TARGET_FILE:spi_imu_hil_test>)
+set_tests_properties(hil.spi_imu PROPERTIES
+  LABELS hil SKIP_RETURN_CODE 77 TIMEOUT 720 RUN_SERIAL TRUE)
+
 # vio-firmware live on real kernel drivers only: vivid (camera), a virtual USB HID IMU on /dev/uhid
 # (virtual_hid_imu.hpp, shared with hid_imu_hil_test), pose out on vcan0 seen by candump; then a
 # --record run whose recording replays (firmware_live_hil_test.cpp). The firmware binary goes into
