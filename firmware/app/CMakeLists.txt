@@ -9,7 +9,8 @@ target_include_directories(vio_firmware_app PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(vio_firmware_app PUBLIC vio::firmware_pipeline vio::firmware_publisher vio::firmware_config
   vio::firmware_health)
 target_link_libraries(vio_firmware_app PUBLIC vio::drivers_replay
-  PRIVATE vio::firmware_can vio::drivers_v4l2 vio::drivers_hid_imu vio::drivers_socketcan Threads::Threads)
+  PRIVATE vio::firmware_can vio::drivers_v4l2 vio::drivers_hid_imu vio::drivers_spi_imu vio::drivers_socketcan
+    Threads::Threads)
 vio_target_defaults(vio_firmware_app)
 
 add_executable(vio-firmware main.cpp)

@@ -1,5 +1,6 @@
 #include "live_sources.hpp"
 
+#include <cmath>
 #include <exception>
 #include <memory>
 #include <stdexcept>
@@ -7,6 +8,7 @@
 
 #include "exit_codes.hpp"
 #include "vio/drivers/hid_imu/hid_imu.hpp"
+#include "vio/drivers/spi_imu/icm42688.hpp"
 #include "vio/drivers/socketcan/socketcan_bus.hpp"
 #include "vio/drivers/v4l2/v4l2_camera.hpp"
 #include "vio/firmware/candump_log_bus.hpp"
@@ -81,12 +83,32 @@ std::unique_ptr<hal::Imu> make_live_imu(const FirmwareConfig& cfg) {
         throw SourceError(kExitConfig, cfg.source + ": sensors.imu: " + e.what());
       }
     }
-    case ImuDriver::icm42688:
+    case ImuDriver::icm42688: {
+      drivers::Icm42688DeviceConfig d;
+      d.spi.path = c.device;
+      d.imu.odr_hz = static_cast<std::uint32_t>(std::lround(c.rate_hz));
+      d.imu.R_i_s = rotation_from_axis_map(c.axis_map);
+      if (!c.data_ready.chip.empty() && c.data_ready.line >= 0) {
+        drivers::GpiodEdgesConfig g;
+        g.chip = c.data_ready.chip;
+        g.lines = {static_cast<std::uint32_t>(c.data_ready.line)};
+        g.edges = drivers::GpioEdgeKind::rising;
+        g.consumer = "vio-imu-drdy";
+        d.data_ready = g;
+      }
+      try {
+        return drivers::open_icm42688(d);
+      } catch (const std::invalid_argument& e) {
+        throw SourceError(kExitConfig, cfg.source + ": sensors.imu: " + e.what());
+      } catch (const std::exception& e) {
+        throw SourceError(kExitDriver, std::string("IMU did not start: ") + e.what());
+      }
+    }
     case ImuDriver::adis16448:
-      // The SPI IMU drivers (drivers/spi_imu) are not part of this build yet.
+      // Only the ICM-42688-P of the SPI IMUs has a driver (drivers/spi_imu) in this build.
       throw SourceError(kExitDriver, "sensors.imu.driver " + name + " (" + c.device +
-                                         "): the SPI IMU driver is not in this build; this build has "
-                                         "sensors.imu.driver hid (USB HID IMU), or run a replay with --replay DIR");
+                                         "): the ADIS16448 driver is not in this build; this build has "
+                                         "icm42688 (SPI) and hid (USB HID IMU), or run a replay with --replay DIR");
     case ImuDriver::replay: break;
   }
   throw SourceError(kExitUsage, cfg.source + ": sensors.imu.driver replay needs --replay DIR");

@@ -274,16 +274,16 @@ TEST(FirmwareProcess, InvalidConfigExitsSixBeforeOpeningTheDataset) {
   EXPECT_EQ(run_to_end({"--check-config", (kSourceDir / "firmware/config/boards/replay-euroc.yaml").string()}, dir / "err3.txt"), 0);
   EXPECT_EQ(run_to_end({"--check-config", (dir / "missing.yaml").string()}, dir / "err4.txt"), 6);
   EXPECT_NE(read(dir / "err4.txt").find("missing.yaml: cannot read file"), std::string::npos);
-  // The default live IMU (icm42688, SPI) is not in this build: a valid live configuration says so
-  // before touching any device (driver exit code 4); a replay driver without --replay is a usage
-  // error (2). The live drivers themselves run in the qemu guest (tests/hil/firmware_live_hil_test).
+  // The default live IMU (icm42688 on /dev/spidev0.0) is absent on a build machine: a valid live
+  // configuration fails at the driver, naming the device (exit 4); a replay driver without --replay
+  // is a usage error (2). The live drivers themselves run in the qemu guest (tests/hil/*_hil_test).
   const std::string calibration = "calibration: {camchain: " +
                                   (kSourceDir / "tests/firmware/data/kalibr_euroc_camchain-imucam.yaml").string() +
                                   ", imu: " + (kSourceDir / "tests/firmware/data/kalibr_imu_flat.yaml").string() + "}\n";
   std::ofstream(dir / "live.yaml") << calibration;
   EXPECT_EQ(run_to_end({"--config", (dir / "live.yaml").string()}, dir / "err5.txt"), 4);
-  EXPECT_NE(read(dir / "err5.txt").find("sensors.imu.driver icm42688 (/dev/spidev0.0): the SPI IMU driver is not in this build"),
-            std::string::npos) << read(dir / "err5.txt");
+  EXPECT_NE(read(dir / "err5.txt").find("IMU did not start: spidev /dev/spidev0.0"), std::string::npos)
+      << read(dir / "err5.txt");
   std::ofstream(dir / "half.yaml") << "sensors: {imu: {driver: replay}}\n" << calibration;
   EXPECT_EQ(run_to_end({"--config", (dir / "half.yaml").string()}, dir / "err6.txt"), 2);
 }
