@@ -117,6 +117,34 @@ vio_add_test(vi_estimator_faults_test LABELS faults SOURCES vi_estimator_faults_
   LIBS vio::firmware_pipeline vio::firmware_estimator vio::firmware_publisher vio::firmware_config
        vio::drivers_replay vio::core_trajectory vio::tools_sim TIMEOUT 900)
 
+# Fault matrix, IMU / camera input / camera time / CAN (issue 7; tests/firmware/fault_case_support.hpp).
+# Each case prints one "FAULT-TABLE | case | expectation | measured" line for tools/fault-table.sh.
+vio_add_test(vi_imu_faults_test LABELS faults SOURCES vi_imu_faults_test.cpp
+  LIBS vio::firmware_pipeline vio::firmware_estimator vio::firmware_publisher vio::firmware_config
+       vio::drivers_replay vio::core_trajectory vio::tools_sim TIMEOUT 600)
+vio_add_test(vi_camera_input_faults_test LABELS faults SOURCES vi_camera_input_faults_test.cpp
+  LIBS vio::firmware_pipeline vio::firmware_estimator vio::firmware_publisher vio::firmware_config
+       vio::drivers_replay vio::core_trajectory vio::tools_sim VioOpenCV::imgcodecs TIMEOUT 600)
+vio_add_test(can_bus_faults_test LABELS faults SOURCES can_bus_faults_test.cpp
+  LIBS vio::firmware_pipeline vio::firmware_estimator vio::firmware_publisher vio::firmware_config
+       vio::drivers_replay vio::drivers_fake vio::core_trajectory vio::tools_sim TIMEOUT 300)
+
+# Soak (issue 7, label bench: not in the default run): RSS, fds, IMU drops and latency per tenth of a
+# long replay through the pipeline with the visual-inertial estimator. tools/soak.sh runs the
+# 1-hour max-speed and the 10-minute 1x loaded versions by hand.
+add_executable(soak_bench soak_bench.cpp)
+target_link_libraries(soak_bench PRIVATE vio::firmware_pipeline vio::firmware_estimator vio::firmware_publisher
+  vio::firmware_config vio::drivers_replay vio::drivers_fake vio::tools_sim)
+vio_target_defaults(soak_bench)
+add_test(NAME soak_max_speed_1h COMMAND sh ${PROJECT_SOURCE_DIR}/tools/soak.sh ${PROJECT_BINARY_DIR} max 3600)
+set_tests_properties(soak_max_speed_1h PROPERTIES LABELS bench TIMEOUT 10800)
+add_test(NAME soak_1x_loaded_10min COMMAND sh ${PROJECT_SOURCE_DIR}/tools/soak.sh ${PROJECT_BINARY_DIR} loaded 600)
+set_tests_properties(soak_1x_loaded_10min PROPERTIES LABELS bench TIMEOUT 1800)
+# Valgrind memcheck of vio-firmware on a 3 s replay (SKIP without valgrind); label bench: slow.
+add_test(NAME valgrind_memcheck_replay
+  COMMAND sh ${PROJECT_SOURCE_DIR}/tools/valgrind-replay.sh ${PROJECT_BINARY_DIR} ${CMAKE_CURRENT_BINARY_DIR}/valgrind_replay 3)
+set_tests_properties(valgrind_memcheck_replay PROPERTIES LABELS "bench;valgrind" TIMEOUT 1800 SKIP_RETURN_CODE 77)
+
 # vio-firmware --record (firmware/app/sensor_recorder): fakes -> pipeline -> recorder -> EurocDataset,
 # compared exactly, and the recording replayed by vio-firmware.
 vio_add_test(sensor_recorder_test LABELS unit SOURCES sensor_recorder_test.cpp

@@ -210,6 +210,33 @@ TEST(SimFaults, JitterAndDuplicateStamps) {
   EXPECT_LT(frac, 0.15);
 }
 
+TEST(SimFaults, CameraGapAndTimeOffset) {
+  // cam_gap leaves the instants out entirely; cam_time_offset_ms shifts every camera stamp, not the IMU.
+  SimulationConfig clean_config = small_config(3.0, 7);
+  SimulationConfig config = clean_config;
+  config.faults = parse_fault_spec("cam_gap=1-2,cam_time_offset_ms=20");
+  Simulator clean_sim(clean_config), sim(config);
+  MemoryDatasetSink clean, sink;
+  (void)clean_sim.run(clean);
+  const SimulationStats st = sim.run(sink);
+  ASSERT_GT(st.frames_gap, 0u);
+  EXPECT_EQ(sink.frames.size() + st.frames_gap, clean.frames.size());
+  std::size_t in_gap = 0;
+  for (const auto& f : sink.frames) {
+    const double t = static_cast<double>(f.t_ns - 20'000'000 - sim.t_begin_ns()) * 1e-9;
+    if (t >= 1.0 && t <= 2.0) ++in_gap;
+    const int64_t k = (f.t_ns - 20'000'000 - sim.t_begin_ns()) / sim.camera_period_ns();
+    EXPECT_EQ(f.t_ns, sim.t_begin_ns() + k * sim.camera_period_ns() + 20'000'000) << "stamp = true time + 20 ms";
+  }
+  EXPECT_EQ(in_gap, 0u);
+  ASSERT_EQ(sink.imu_rows.size(), clean.imu_rows.size());
+  for (std::size_t k = 0; k < sink.imu_rows.size(); ++k) EXPECT_EQ(sink.imu_rows[k].t_ns, clean.imu_rows[k].t_ns);
+  // The image at a shifted stamp is the image of the true time: same pixels as the clean run's.
+  const cv::Mat& a = sink.frames.front().image;
+  const cv::Mat& b = clean.frames.front().image;
+  EXPECT_EQ(cv::norm(a, b, cv::NORM_INF), 0.0);
+}
+
 TEST(SimFaults, SpecErrorsNameTheKeyAndTheExpectedForm) {
   auto message = [](const char* spec) {
     try {
@@ -226,6 +253,10 @@ TEST(SimFaults, SpecErrorsNameTheKeyAndTheExpectedForm) {
   EXPECT_NE(message("black=5-2").find("empty or negative range"), std::string::npos);
   EXPECT_NE(message("freeze=a-b").find("bad number"), std::string::npos);
   EXPECT_NE(message("jitter_ms=-1").find("non-negative"), std::string::npos);
+  EXPECT_NE(message("cam_time_offset_ms=2000").find("[-1000, 1000]"), std::string::npos);
+  EXPECT_NE(message("cam_gap=3").find("A-B"), std::string::npos);
+  EXPECT_DOUBLE_EQ(parse_fault_spec("cam_time_offset_ms=-5").cam_time_offset_ms, -5.0);
+  EXPECT_FALSE(parse_fault_spec("cam_time_offset_ms=-5").empty());
   EXPECT_NE(message("drop").find("no '='"), std::string::npos);
   EXPECT_NE(message("drop=0.1,,dark=1-2").find("empty item"), std::string::npos);
   const FaultSpec ok = parse_fault_spec("drop=0.10,dark=30-35,black=12-12.5,saturate=40-41,freeze=50-52,imu_gap=20-20.1,"

@@ -9,7 +9,7 @@
 namespace vio::tools {
 namespace {
 
-constexpr std::string_view kKeys = "drop, dark, black, saturate, freeze, imu_gap, jitter_ms, dup_ts, ooo_ts, jump_ts, imu_saturate";
+constexpr std::string_view kKeys = "drop, dark, black, saturate, freeze, imu_gap, jitter_ms, dup_ts, ooo_ts, jump_ts, imu_saturate, cam_gap, cam_time_offset_ms";
 
 [[noreturn]] void fail(std::string_view item, const std::string& problem, std::string_view expected) {
   throw std::invalid_argument("--faults: '" + std::string(item) + "': " + problem + "; expected " + std::string(expected));
@@ -44,7 +44,7 @@ TimeRange parse_range(std::string_view item, std::string_view value) {
 
 bool FaultSpec::empty() const {
   return drop == 0.0 && dark.empty() && black.empty() && saturate.empty() && freeze.empty() && imu_gap.empty() &&
-         imu_saturate.empty() && jitter_ms == 0.0 && !has_timestamp_faults();
+         imu_saturate.empty() && cam_gap.empty() && jitter_ms == 0.0 && cam_time_offset_ms == 0.0 && !has_timestamp_faults();
 }
 
 bool in_any(const std::vector<TimeRange>& ranges, double t_s) {
@@ -78,6 +78,13 @@ FaultSpec parse_fault_spec(std::string_view spec) {
       f.jump_ts = parse_fraction(item, value);
     } else if (key == "jitter_ms") {
       if (!parse_number(value, f.jitter_ms) || f.jitter_ms < 0.0) fail(item, "bad value", "a non-negative number of milliseconds, e.g. 2");
+    } else if (key == "cam_time_offset_ms") {
+      // Beyond a second it is no longer an offset but a broken clock.
+      if (!parse_number(value, f.cam_time_offset_ms) || std::abs(f.cam_time_offset_ms) > 1000.0) {
+        fail(item, "bad value", "a number of milliseconds in [-1000, 1000], e.g. 20 or -5");
+      }
+    } else if (key == "cam_gap") {
+      f.cam_gap.push_back(parse_range(item, value));
     } else if (key == "dark") {
       f.dark.push_back(parse_range(item, value));
     } else if (key == "black") {

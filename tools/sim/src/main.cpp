@@ -14,11 +14,13 @@ namespace {
 
 constexpr std::string_view kUsage =
     "usage: vio-sim --out DIR [--trajectory FILE] [--profile corridor|yard|handheld] [--duration S]\n"
-    "               [--seed N] [--stereo] [--config FILE] [--faults SPEC]\n"
+    "               [--seed N] [--stereo] [--config FILE] [--faults SPEC] [--downscale N]\n"
     "  --trajectory  TUM (t x y z qx qy qz qw) or EuRoC state csv; default: --profile corridor\n"
     "  --duration    seconds to simulate (default: the whole file, 60 s for a profile)\n"
+    "  --downscale   cameras at 1/N of their resolution, the same lens (e.g. 4: 188x120 for EuRoC)\n"
     "  --faults      e.g. drop=0.1,dark=30-35,black=12-12.5,saturate=40-41,freeze=50-52,\n"
-    "                imu_gap=20-20.1,jitter_ms=2,dup_ts=0.01,ooo_ts=0.01,jump_ts=0.001,imu_saturate=60-60.2\n";
+    "                imu_gap=20-20.1,jitter_ms=2,dup_ts=0.01,ooo_ts=0.01,jump_ts=0.001,imu_saturate=60-60.2,\n"
+    "                cam_gap=25-27,cam_time_offset_ms=20\n";
 
 struct UsageError : std::runtime_error {
   using std::runtime_error::runtime_error;
@@ -43,6 +45,7 @@ int main(int argc, char** argv) {
     std::filesystem::path out;
     bool have_profile = false;
     std::string config_file;
+    int downscale = 1;
     for (int i = 1; i < argc; ++i) {
       const std::string_view arg = argv[i];
       auto value = [&]() -> std::string {
@@ -73,12 +76,18 @@ int main(int argc, char** argv) {
       } else if (arg == "--stereo") config.stereo = true;
       else if (arg == "--config") config_file = value();
       else if (arg == "--faults") config.faults = parse_fault_spec(value());
+      else if (arg == "--downscale") {
+        const double f = number("--downscale");
+        if (!(f >= 1.0 && f <= 16.0 && f == std::floor(f))) throw UsageError("--downscale: expected an integer in 1..16");
+        downscale = static_cast<int>(f);
+      }
       else if (arg == "--help" || arg == "-h") { std::fputs(kUsage.data(), stdout); return 0; }
       else throw UsageError("unknown argument '" + std::string(arg) + "'");
     }
     if (out.empty()) throw UsageError("--out DIR is required");
     if (config.trajectory && have_profile) throw UsageError("--trajectory and --profile are exclusive");
     if (!config_file.empty()) apply_config_file(config_file, config);
+    for (vio::core::CameraCalibration& cam : config.cameras) cam = downscaled_camera(cam, downscale);
 
     Simulator sim(config);
     std::printf("vio-sim: %s, %.1f s, %s, seed %llu, %zu boxes\n",
@@ -89,8 +98,8 @@ int main(int argc, char** argv) {
     const SimulationStats st = sim.run(sink);
     sink.sync();
     const double mb = static_cast<double>(bytes_under(out)) / 1e6;
-    std::printf("imu rows %zu, groundtruth rows %zu, frames written %zu (dropped instants %zu)\n", st.imu_rows,
-                st.groundtruth_rows, st.frames_written, st.frames_dropped);
+    std::printf("imu rows %zu, groundtruth rows %zu, frames written %zu (dropped instants %zu, cam_gap instants %zu)\n", st.imu_rows,
+                st.groundtruth_rows, st.frames_written, st.frames_dropped, st.frames_gap);
     std::printf("render: %zu frames from %zu single-pose renders in %.2f s CPU -> %.1f frames/s, %.1f renders/s\n",
                 st.rendered_frames, st.renders, st.render_s,
                 st.render_s > 0 ? static_cast<double>(st.rendered_frames) / st.render_s : 0.0,

@@ -223,6 +223,7 @@ SimulationStats Simulator::run(DatasetSink& sink) {
   const double exposure_s = config_.photometric.exposure_s;
   const auto exposure_ns = static_cast<int64_t>(std::llround(exposure_s * 1e9));
   const auto max_jitter_ns = static_cast<int64_t>(std::llround(faults.jitter_ms * 1e6));
+  const auto cam_offset_ns = static_cast<int64_t>(std::llround(faults.cam_time_offset_ms * 1e6));
   std::size_t frame = 0;
   for (int64_t t = t_begin_ns_; t <= t_end_ns_; t += camera_period_ns_, ++frame) {
     const double u_drop = fault_rng.uniform();
@@ -232,6 +233,10 @@ SimulationStats Simulator::run(DatasetSink& sink) {
       continue;
     }
     const double ts = rel_s(t);
+    if (in_any(faults.cam_gap, ts)) {
+      ++st.frames_gap;
+      continue;
+    }
     const bool black = in_any(faults.black, ts);
     const bool frozen = in_any(faults.freeze, ts) && !last_image[0].empty();
     double gain = illumination_gain(t);
@@ -245,7 +250,8 @@ SimulationStats Simulator::run(DatasetSink& sink) {
       subframes = std::clamp(static_cast<int>(std::ceil(motion_px / config_.photometric.blur_px_per_subframe)), 1,
                              config_.photometric.blur_max_subframes);
     }
-    const int64_t t_stamp = t + static_cast<int64_t>(std::llround(u_jitter * static_cast<double>(max_jitter_ns)));
+    const int64_t t_stamp = t + static_cast<int64_t>(std::llround(u_jitter * static_cast<double>(max_jitter_ns))) +
+                            cam_offset_ns;
     for (std::size_t c = 0; c < n_cams; ++c) {
       if (black) {
         image[c] = cv::Mat::zeros(renderers_[c]->height_px(), renderers_[c]->width_px(), CV_8UC1);

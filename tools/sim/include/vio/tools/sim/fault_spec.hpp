@@ -8,8 +8,12 @@
 //   saturate=A-B    frames in [A, B] are over-exposed (gain x 20, clipped at 255)
 //   freeze=A-B      frames in [A, B] repeat the last image before A (stuck driver), new stamps
 //   imu_gap=A-B     no IMU rows in [A, B]
+//   cam_gap=A-B     no camera frames in [A, B] (missing from the csv, as when the driver delivers
+//                   nothing; unlike black, which delivers all-zero frames)
 //   jitter_ms=J     camera stamps get uniform noise in [-J, J] ms (clamped to keep them increasing);
 //                   the image is still rendered at the true time
+//   cam_time_offset_ms=D  every camera stamp is the true mid-exposure time + D ms (D may be negative):
+//                   an uncalibrated camera-IMU time offset; the image is still rendered at the true time
 //   dup_ts=F        an IMU row repeats the previous row's stamp with probability F (a true duplicate)
 //   ooo_ts=F        an IMU row is written after the next one with probability F (out of order)
 //   jump_ts=F       an IMU row's stamp jumps kTimestampJumpNs ahead with probability F (a single
@@ -43,8 +47,9 @@ inline constexpr int64_t kTimestampJumpNs = 250'000'000;
 
 struct FaultSpec {
   double drop = 0.0;
-  std::vector<TimeRange> dark, black, saturate, freeze, imu_gap, imu_saturate;
+  std::vector<TimeRange> dark, black, saturate, freeze, imu_gap, imu_saturate, cam_gap;
   double jitter_ms = 0.0;
+  double cam_time_offset_ms = 0.0;
   double dup_ts = 0.0;
   double ooo_ts = 0.0;
   double jump_ts = 0.0;

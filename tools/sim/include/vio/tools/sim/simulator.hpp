@@ -61,6 +61,7 @@ struct SimulationStats {
   std::size_t groundtruth_rows = 0;
   std::size_t frames_written = 0;   // images written, all cameras
   std::size_t frames_dropped = 0;   // camera instants dropped by the `drop` fault
+  std::size_t frames_gap = 0;       // camera instants left out by the `cam_gap` fault
   std::size_t imu_dup_ts = 0;       // IMU rows written with the previous row's stamp (dup_ts)
   std::size_t imu_ooo_ts = 0;       // IMU rows written after the next row (ooo_ts)
   std::size_t imu_jump_ts = 0;      // IMU rows stamped kTimestampJumpNs ahead (jump_ts)

@@ -1,0 +1,185 @@
+// Fault matrix, camera input and camera time (issue 7), beside vi_estimator_faults_test's black,
+// dark, frozen and 50 %-dropped frames: 10 % dropped frames, saturated frames, 2 s with no frames at
+// all, truncated and wrong-size image files, and a 20 ms camera-IMU time offset. vio-sim corridor
+// recordings (cameras at 376x240) replayed through the pipeline with the visual-inertial estimator.
+// For each case: no hang, a pose for every IMU sample, status truthful (inertial_only while vision is
+// gone, never lost), tracking back within a stated time, no reset, the ATE within a stated bound, and
+// the published trajectory intact.
+#include <gtest/gtest.h>
+
+#include <fstream>
+#include <set>
+
+#include <opencv2/core.hpp>
+#include <opencv2/imgcodecs.hpp>
+
+#include "fault_case_support.hpp"
+
+namespace vio::firmware {
+namespace {
+using namespace test;
+
+struct CameraCase {
+  FaultReplay f;
+  VisualInertialEstimatorCounters counters;
+  tools::SimulationStats injected;
+};
+
+fs::path case_dir(const std::string& name) {
+  const fs::path dir = fs::path(::testing::TempDir()) /
+                       (name + "_" + std::to_string(::testing::UnitTest::GetInstance()->random_seed()));
+  fs::remove_all(dir);
+  return dir;
+}
+
+tools::SimulationStats simulate_into(const fs::path& dir, const tools::SimulationConfig& c) {
+  tools::Simulator sim(c);
+  tools::EurocDatasetSink sink(dir, c);
+  return sim.run(sink);
+}
+
+CameraCase replay_case(const fs::path& dir, const char* what) {
+  const core::ImuNoise noise = noise_of(dir);
+  rt::LatestValue<StateSnapshot> state;
+  VisualInertialEstimator vi(fault_vi_config(), noise, cam0_of(dir), state);
+  CameraCase out;
+  out.f = replay_faulty(dir, vi, state, noise);
+  out.counters = vi.counters();
+  print(what, out.f.r);
+  print_transitions(out.f.r);
+  return out;
+}
+
+CameraCase run_camera_case(const std::string& name, const std::string& faults, double duration_s = 12.0) {
+  const fs::path dir = case_dir(name);
+  const tools::SimulationStats injected = simulate_into(dir, fault_sim_config(faults, duration_s));
+  CameraCase out = replay_case(dir, faults.c_str());
+  out.injected = injected;
+  fs::remove_all(dir);
+  return out;
+}
+
+void expect_common(const CameraCase& c, double max_ate_m) {
+  const ReplayResult& r = c.f.r;
+  EXPECT_EQ(r.publisher.epochs, r.pipeline.imu_published) << "an epoch for every IMU sample";
+  EXPECT_EQ(r.pipeline.imu_published, c.f.dataset_imu);
+  EXPECT_EQ(r.pipeline.imu_dropped, 0U);
+  EXPECT_EQ(r.publisher.poses_not_queued, 0U);
+  EXPECT_EQ(status_share(r.publisher, EstimatorStatus::lost), 0.0);
+  EXPECT_EQ(c.counters.resets, 0U);
+  EXPECT_EQ(broken_poses(r), 0U);
+  // No IMU fault: poses one IMU period apart from initialisation to the end (5 ms at 200 Hz).
+  EXPECT_LT(max_pose_gap_s(r), 0.0051);
+  EXPECT_GT(r.matched, 1000U);
+  EXPECT_LT(r.ate_rmse_m, max_ate_m);
+}
+
+TEST(VisualInertialCameraInputFaults, TenPercentFramesDropped) {
+  const CameraCase c = run_camera_case("vio_fw_vi_drop10", "drop=0.1");
+  expect_common(c, 0.3);
+  ASSERT_GT(c.injected.frames_dropped, 10U);
+  EXPECT_EQ(c.f.r.pipeline.frames_processed, c.f.dataset_frames);
+  const double tracking = status_share(c.f.r.publisher, EstimatorStatus::tracking);
+  EXPECT_GT(tracking, 0.8);
+  fault_table_row("camera: 10 % frames dropped (drop=0.1)", "never lost; no reset; tracking > 80 %; ATE < 0.3 m",
+                  format("%zu of %zu frames dropped; ", c.injected.frames_dropped,
+                         c.injected.frames_dropped + c.injected.frames_written) +
+                      vi_measured(c.f, c.counters.resets));
+}
+
+TEST(VisualInertialCameraInputFaults, SaturatedFramesForOneSecond) {
+  const CameraCase c = run_camera_case("vio_fw_vi_saturate", "saturate=5-6");
+  expect_common(c, 0.3);
+  // Gain x 20 clips most of the image to white; the darkest texture patches (a few blobs) keep some
+  // contrast, so a little tracking is legitimate, but most of the second must be inertial_only.
+  const std::vector<EstimatorStatus> during = statuses_in(c.f.r, 5.3, 6.0);
+  ASSERT_FALSE(during.empty());
+  const std::size_t tracking_during = count_status(during, EstimatorStatus::tracking);
+  EXPECT_LT(tracking_during, during.size() / 2);
+  EXPECT_EQ(tracking_during + count_status(during, EstimatorStatus::inertial_only), during.size());
+  const double back = seconds_to_tracking(c.f.r, 6.0);
+  EXPECT_LT(back, 1.5);
+  fault_table_row("camera: saturated frames 1 s (saturate=5-6)",
+                  "tracking < 50 % of 5.3-6 s (only dark blobs survive x20 gain), else inertial_only; never lost; no reset; tracking <= 1.5 s after; ATE < 0.3 m",
+                  format("tracking poses in 5.3-6 s: %zu of %zu; tracking after %.2f s; ", tracking_during, during.size(),
+                         back) +
+                      vi_measured(c.f, c.counters.resets));
+}
+
+TEST(VisualInertialCameraInputFaults, TwoSecondsWithoutFrames) {
+  // No frame at all in [5, 7] (missing from the csv, as when the driver delivers nothing): after its
+  // vision timeout (0.5 s) the estimator dead-reckons and says inertial_only.
+  const CameraCase c = run_camera_case("vio_fw_vi_camgap", "cam_gap=5-7");
+  expect_common(c, 0.3);
+  ASSERT_GE(c.injected.frames_gap, 39U);
+  const VisualInertialEstimatorConfig vc = fault_vi_config();
+  const std::vector<EstimatorStatus> after_timeout = statuses_in(c.f.r, 5.0 + vc.vision_timeout_s + 0.05, 7.0);
+  ASSERT_GT(after_timeout.size(), 250U);
+  const std::size_t inertial = count_status(after_timeout, EstimatorStatus::inertial_only);
+  EXPECT_EQ(inertial, after_timeout.size()) << "dead reckoning after the vision timeout is inertial_only";
+  EXPECT_GT(c.counters.inertial_only_published, 0U);
+  const double back = seconds_to_tracking(c.f.r, 7.0);
+  EXPECT_LT(back, 1.5);
+  fault_table_row("camera: 2 s without frames (cam_gap=5-7)",
+                  "inertial_only from the vision timeout (0.5 s) to the end of the gap; never lost; no reset; "
+                  "tracking <= 1.5 s after; ATE < 0.3 m",
+                  format("inertial_only %zu of %zu poses in 5.55-7 s; tracking after %.2f s; ", inertial,
+                         after_timeout.size(), back) +
+                      vi_measured(c.f, c.counters.resets));
+}
+
+TEST(VisualInertialCameraInputFaults, TruncatedAndWrongSizeImageFiles) {
+  const fs::path dir = case_dir("vio_fw_vi_badpng");
+  (void)simulate_into(dir, fault_sim_config("", 12.0));
+  // Frames 60.. (3 s at 20 Hz): every 10th file truncated to half its bytes, the ones 5 later
+  // replaced by an image of another size; the reader must count and skip them, the estimator go on.
+  std::vector<fs::path> files;
+  for (const auto& e : fs::directory_iterator(dir / "mav0" / "cam0" / "data")) files.push_back(e.path());
+  std::sort(files.begin(), files.end());
+  ASSERT_GT(files.size(), 200U);
+  std::size_t truncated = 0, resized = 0;
+  for (std::size_t k = 60; k + 5 < files.size(); k += 10) {
+    const auto size = fs::file_size(files[k]);
+    fs::resize_file(files[k], size / 2);
+    ++truncated;
+    ASSERT_TRUE(cv::imwrite(files[k + 5].string(), cv::Mat(120, 188, CV_8UC1, cv::Scalar(128))));
+    ++resized;
+  }
+  // A file of garbage, not a PNG at all.
+  std::ofstream(files[57], std::ios::binary | std::ios::trunc) << "not a png";
+  const std::size_t bad = truncated + resized + 1;
+  CameraCase c = replay_case(dir, "truncated / wrong-size frames");
+  fs::remove_all(dir);
+  expect_common(c, 0.3);
+  EXPECT_EQ(c.f.camera.errors, bad) << "each bad file counted once: " << c.f.camera_error;
+  EXPECT_FALSE(c.f.camera_error.empty());
+  EXPECT_EQ(c.f.r.pipeline.frames_processed, c.f.dataset_frames - bad) << "bad files skipped, the rest delivered";
+  const double tracking = status_share(c.f.r.publisher, EstimatorStatus::tracking);
+  EXPECT_GT(tracking, 0.8);
+  fault_table_row("camera: truncated, wrong-size and garbage image files (" + std::to_string(bad) + " of " +
+                      std::to_string(files.size()) + ")",
+                  "each counted (camera errors) and skipped, the rest delivered; never lost; no reset; tracking > 80 %; "
+                  "ATE < 0.3 m",
+                  format("camera errors %llu of %zu bad; frames processed %llu of %zu; ",
+                         static_cast<unsigned long long>(c.f.camera.errors), bad,
+                         static_cast<unsigned long long>(c.f.r.pipeline.frames_processed), c.f.dataset_frames) +
+                      vi_measured(c.f, c.counters.resets));
+}
+
+TEST(VisualInertialCameraInputFaults, CameraImuTimeOffset20ms) {
+  // Camera stamps 20 ms late, without online offset estimation (SmootherConfig::estimate_time_offset
+  // is off): the estimate degrades but must stay sane. The same recording without the offset is the
+  // reference.
+  const CameraCase clean = run_camera_case("vio_fw_vi_offset0", "");
+  const CameraCase c = run_camera_case("vio_fw_vi_offset20", "cam_time_offset_ms=20");
+  expect_common(clean, 0.3);
+  expect_common(c, 0.5);
+  const double tracking = status_share(c.f.r.publisher, EstimatorStatus::tracking);
+  EXPECT_GT(tracking, 0.7);
+  fault_table_row("time: camera-IMU offset 20 ms, no online estimation (cam_time_offset_ms=20)",
+                  "never lost; no reset; tracking > 70 %; ATE < 0.5 m",
+                  format("ATE rmse %.3f m without the offset; ", clean.f.r.ate_rmse_m) + vi_measured(c.f, c.counters.resets));
+}
+
+}  // namespace
+}  // namespace vio::firmware
