@@ -124,7 +124,7 @@ inline tools::SimulationConfig fault_sim_config(const std::string& faults, doubl
 }
 
 inline VisualInertialEstimatorConfig fault_vi_config() {
-  VisualInertialEstimatorConfig vc;
+  VisualInertialEstimatorConfig vc = replay_test_config();
   vc.static_init.window_s = 0.5;  // the profile rests ~0.9 s once the simulator's guard time is cut off
   return vc;
 }

@@ -26,7 +26,7 @@ FaultRun run_with_faults(const std::string& name, const std::string& faults) {
   c.faults = tools::parse_fault_spec(faults);
   const fs::path dir = simulate(name, c);
   const core::ImuNoise noise = noise_of(dir);
-  VisualInertialEstimatorConfig vc;
+  VisualInertialEstimatorConfig vc = replay_test_config();
   vc.static_init.window_s = 0.5;
   rt::LatestValue<StateSnapshot> state;
   VisualInertialEstimator vi(vc, noise, cam0_of(dir), state);

@@ -24,7 +24,7 @@ TEST(VisualInertialEstimatorReplay, CorridorBeatsDeadReckoningAndSaysWhatItIs) {
   c.seed = 3;
   const fs::path dir = simulate("vio_fw_vi_corridor", c);
   const core::ImuNoise noise = noise_of(dir);
-  VisualInertialEstimatorConfig vc;
+  VisualInertialEstimatorConfig vc = replay_test_config();
   vc.static_init.window_s = 0.5;  // the profile rests ~0.9 s once the simulator's guard time is cut off
   rt::LatestValue<StateSnapshot> vi_state;
   VisualInertialEstimator vi(vc, noise, cam0_of(dir), vi_state);
@@ -63,7 +63,7 @@ TEST(VisualInertialEstimatorReplay, StereoCorridor) {
   c.stereo = true;
   const fs::path dir = simulate("vio_fw_vi_stereo_corridor", c);
   const core::ImuNoise noise = noise_of(dir);
-  VisualInertialEstimatorConfig vc;
+  VisualInertialEstimatorConfig vc = replay_test_config();
   vc.static_init.window_s = 0.5;
   const core::CameraCalibration cam1 = cam1_of(dir);
   rt::LatestValue<StateSnapshot> s_state;
@@ -106,7 +106,7 @@ TEST(VisualInertialEstimatorReplay, StartsWhileMoving) {
   c.seed = 2;
   const fs::path dir = simulate("vio_fw_vi_moving_start", c);
   const core::ImuNoise noise = noise_of(dir);
-  VisualInertialEstimatorConfig vc;
+  VisualInertialEstimatorConfig vc = replay_test_config();
   rt::LatestValue<StateSnapshot> state;
   VisualInertialEstimator vi(vc, noise, cam0_of(dir), state);
   const ReplayResult v = replay(dir, vi, state, noise);
@@ -128,7 +128,7 @@ TEST(VisualInertialEstimatorReplay, AnyDatasetFromTheEnvironment) {
   if (env == nullptr) GTEST_SKIP() << "set VIO_VI_DATASET=DIR to replay an EuRoC-format dataset";
   const fs::path dir(env);
   const core::ImuNoise noise = noise_of(dir);
-  VisualInertialEstimatorConfig vc;
+  VisualInertialEstimatorConfig vc = replay_test_config();
   if (const char* s = std::getenv("VIO_VI_NOISE_SCALE")) vc.smoother.imu_noise_scale = std::atof(s);
   rt::LatestValue<StateSnapshot> vi_state;
   VisualInertialEstimator vi(vc, noise, cam0_of(dir), vi_state);

@@ -96,7 +96,7 @@ TEST(VisualInertialImuFaults, Gap50ms) {
 }
 
 TEST(VisualInertialImuFaults, Gap1s) {
-  // Paced at 2x real time (not max speed: see DISABLED_Gap1sAtMaxSpeed below).
+  // Paced at 2x real time (Gap1sAtMaxSpeed below replays the same gap at max speed).
   const ImuCase c = run_imu_case("vio_fw_vi_imu_gap1s", "imu_gap=5-6", 12.0, {}, 2.0);
   expect_common(c, 0.5);
   const double gap = max_pose_gap_s(c.f.r);
@@ -117,15 +117,11 @@ TEST(VisualInertialImuFaults, Gap1s) {
                       vi_measured(c.f, c.counters.resets));
 }
 
-// BUG (drivers/replay max mode + firmware/pipeline, reported): at max speed an IMU gap longer than
-// ReplayCamera's buffer_count (8) frame periods + max_imu_lead_ns (8 x 50 ms + 100 ms = 0.5 s here)
-// hangs the replay for good. The pipeline's estimator stage holds the frame at the front of its
-// queue until an IMU sample at or after the frame's time has arrived; the frames after it hold all
-// 8 ReplayCamera buffers, so the loader cannot load the next frame and the camera keeps publishing
-// camera_next = the frame after the last one it delivered; ReplayImu's next sample (at the end of
-// the gap) is beyond camera_next + max_imu_lead_ns, so the IMU waits for the camera, the camera for a
-// buffer, the estimator for the IMU. Paced replays (and the board) do not hang. Enable once fixed.
-TEST(VisualInertialImuFaults, DISABLED_Gap1sAtMaxSpeed) {
+// Max speed across a 1 s IMU gap: longer than ReplayCamera's buffers (8 x 50 ms) + the IMU lead
+// (100 ms). It used to deadlock (the frames inside the gap held every camera buffer while the IMU
+// waited for the camera); ReplayImu now lets the first sample after a gap out while a camera waits
+// on a frame inside it.
+TEST(VisualInertialImuFaults, Gap1sAtMaxSpeed) {
   const ImuCase c = run_imu_case("vio_fw_vi_imu_gap1s_max", "imu_gap=5-6", 12.0, {}, drivers::ReplayClockOptions::kMaxSpeed,
                                  30.0);
   EXPECT_EQ(c.f.r.pipeline.imu_published, c.f.dataset_imu) << "the replay hung in the IMU gap";

@@ -22,6 +22,7 @@
 #include "vio/firmware/euroc_sensor.hpp"
 #include "vio/firmware/pose_publisher.hpp"
 #include "vio/firmware/sensor_pipeline.hpp"
+#include "vio/firmware/visual_inertial_estimator.hpp"
 #include "vio/rt/clock.hpp"
 #include "vio/tools/sim/simulator.hpp"
 
@@ -29,6 +30,15 @@ namespace vio::firmware::test {
 namespace fs = std::filesystem;
 
 constexpr std::int64_t kMs = 1'000'000;
+
+// Estimator configuration of the replay tests: the smoother's per-update time budget is lifted, so
+// a result depends on the data and not on how fast the machine (or a sanitizer build) runs; the
+// iteration bound still applies. The budget itself is tested in tests/vio_core.
+inline VisualInertialEstimatorConfig replay_test_config() {
+  VisualInertialEstimatorConfig vc;
+  vc.smoother.time_budget_ms = 1e9;
+  return vc;
+}
 
 struct ReplayResult {
   std::vector<PublishedPose> poses;

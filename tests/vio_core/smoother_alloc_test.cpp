@@ -18,7 +18,9 @@ void run_allocation_free(bool stereo) {
   test::ScenarioOptions o;
   o.stereo = stereo;
   test::Scenario sc(o);
-  SlidingWindowSmoother sm(SmootherConfig{}, sc.noise(), sc.cam0(), stereo ? &sc.cam1() : nullptr);
+  SmootherConfig cfg;
+  cfg.time_budget_ms = 1e9;  // deterministic iterations whatever the build's speed
+  SlidingWindowSmoother sm(cfg, sc.noise(), sc.cam0(), stereo ? &sc.cam1() : nullptr);
   const int64_t t0 = 1'000'000'000, dt_imu = 5'000'000, dt_cam = 50'000'000;
   const int64_t t_end = t0 + 8'000'000'000, t_guard = t0 + 3'000'000'000;
   // Inputs are made before the guarded section (the scenario itself allocates).

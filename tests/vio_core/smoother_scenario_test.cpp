@@ -29,6 +29,9 @@ struct RunResult {
 };
 
 RunResult run(test::ScenarioOptions o, double duration_s, SmootherConfig cfg = {}) {
+  // The per-update time budget would make the result depend on the machine's speed (a sanitizer
+  // build runs 10x slower): lifted here, tested on its own below.
+  cfg.time_budget_ms = 1e9;
   test::Scenario sc(o);
   SlidingWindowSmoother sm(cfg, sc.noise(), sc.cam0(), o.stereo ? &sc.cam1() : nullptr);
   const int64_t dt_imu = 5'000'000, dt_cam = 50'000'000;
@@ -117,6 +120,27 @@ TEST(SlidingWindowSmoother, StereoStaysOnTheTrajectory) {
   EXPECT_LT(r.final_rotation_error_deg, 1.0);
   EXPECT_LT(r.final_velocity_error_mps, 0.1);
   EXPECT_LT((r.final_gyro_bias - o.gyro_bias).norm(), 1e-3);
+}
+
+TEST(SlidingWindowSmoother, TimeBudgetBoundsTheIterations) {
+  // A budget of zero leaves the one iteration every update makes; the window keeps working.
+  test::Scenario sc;
+  SmootherConfig c;
+  c.time_budget_ms = 0.0;
+  SlidingWindowSmoother sm(c, sc.noise(), sc.cam0());
+  int updates = 0, max_iterations = 0;
+  for (int64_t t = 900'000'000; t <= 3'000'000'000; t += 5'000'000) {
+    sm.add_imu(sc.imu(t));
+    if (t == 1'000'000'000) sm.initialize(sc.truth(t), test::scenario_initial_covariance());
+    if (t > 1'000'000'000 && t % 50'000'000 == 0) {
+      const SmootherUpdate u = sm.add_frame(sc.frame(t));
+      max_iterations = std::max(max_iterations, u.iterations);
+      ++updates;
+    }
+  }
+  EXPECT_EQ(updates, 40);
+  EXPECT_EQ(max_iterations, 1);
+  EXPECT_LT((sm.newest().nav.p_w - sc.truth(sm.newest().nav.t_ns).nav.p_w).norm(), 0.3);
 }
 
 TEST(SlidingWindowSmoother, RefusesFramesItCannotUse) {

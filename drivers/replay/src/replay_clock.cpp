@@ -64,9 +64,14 @@ std::size_t ReplayClock::register_camera(int64_t first_frame_t_ns) {
   return slot;
 }
 
-int64_t ReplayClock::imu_limit_ns() const {
+int64_t ReplayClock::camera_next_ns() const {
   int64_t next = kInfinity;
   for (const auto& c : camera_next_ns_) next = std::min(next, c.load(std::memory_order_acquire));
+  return next;
+}
+
+int64_t ReplayClock::imu_limit_ns() const {
+  const int64_t next = camera_next_ns();
   return next > kInfinity - max_imu_lead_ns_ ? kInfinity : next + max_imu_lead_ns_;
 }
 

@@ -12,6 +12,9 @@ namespace {
 // Max-mode poll period while waiting for the cameras: short against a 5 ms IMU period, long enough
 // not to burn a core.
 constexpr int64_t kPollNs = 50'000;
+// Max mode: how long the camera's next frame may stand still before the IMU breaks the wait (far
+// longer than a consumer takes to release a frame, short against a replay).
+constexpr int64_t kStallBreakNs = 50'000'000;
 }  // namespace
 
 ReplayImu::ReplayImu(std::shared_ptr<const EurocDataset> dataset, ReplayClock& clock)
@@ -62,7 +65,22 @@ hal::IoStatus ReplayImu::read(std::span<hal::ImuSample> out, std::size_t& n_out,
       count_skipped_rows();
       return hal::IoStatus::end_of_stream;
     }
-    const int64_t limit = clock_.max_speed() ? clock_.imu_limit_ns() : clock_.now_ns();
+    int64_t limit = clock_.max_speed() ? clock_.imu_limit_ns() : clock_.now_ns();
+    // Max mode across a gap in the IMU longer than the lead: consumers release a frame only once
+    // an IMU sample at or after it has come (SensorPipeline does), so frames inside the gap can hold
+    // every camera buffer while the IMU waits for the camera: a deadlock. When the camera's next
+    // frame has not moved for kStallBreakNs although the IMU is complete up to it, the first sample
+    // after the gap goes out.
+    if (clock_.max_speed() && rows[next_].t_ns > limit) {
+      const int64_t cam_next = clock_.camera_next_ns();
+      const int64_t now = rt::monotonic_now_ns();
+      if (cam_next != stalled_camera_next_ns_) {
+        stalled_camera_next_ns_ = cam_next;
+        stalled_since_ns_ = now;
+      } else if ((next_ == 0 || rows[next_ - 1].t_ns < cam_next) && now - stalled_since_ns_ >= kStallBreakNs) {
+        limit = rows[next_].t_ns;
+      }
+    }
     std::size_t n = 0;
     while (n < out.size() && next_ + n < rows.size() && rows[next_ + n].t_ns <= limit) {
       const EurocImuRow& r = rows[next_ + n];

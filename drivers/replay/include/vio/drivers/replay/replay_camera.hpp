@@ -35,12 +35,12 @@ namespace vio::drivers {
 
 struct ReplayCameraOptions {
   std::size_t camera = 0;           // 0 = cam0, 1 = cam1
+  std::uint32_t buffer_count = 8;   // 2 .. kMaxBuffers
+  static constexpr std::uint32_t kMaxBuffers = 64;
   // Deliver cam0 and cam1 as one stereo frame (FrameInfo::views = 2, cam1's image right after
   // cam0's in the buffer), pairing the images by timestamp. A cam0 frame without a cam1 image of
   // the same stamp is skipped and counted in stats().errors. Needs camera = 0 and a cam1.
-  bool stereo = false;
-  std::uint32_t buffer_count = 8;   // 2 .. kMaxBuffers
-  static constexpr std::uint32_t kMaxBuffers = 64;
+  bool stereo = false;  // last: ReplayCameraOptions{camera, buffer_count} stays valid
 };
 
 class ReplayCamera final : public hal::Camera {

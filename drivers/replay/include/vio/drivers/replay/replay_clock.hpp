@@ -70,6 +70,8 @@ class ReplayClock final : public hal::Clock {
   void publish_camera_next(std::size_t slot, int64_t t_ns) { camera_next_ns_[slot].store(t_ns, std::memory_order_release); }
   // Largest IMU timestamp the IMU may hand out now: min over cameras of next frame + lead.
   int64_t imu_limit_ns() const;
+  // The earliest frame a camera still has to hand out (kInfinity when none).
+  int64_t camera_next_ns() const;
 
   // Every reader reports what it handed out; max-mode now_ns() is the newest of these.
   void note_delivered(int64_t t_ns);

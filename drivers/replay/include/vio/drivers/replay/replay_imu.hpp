@@ -44,6 +44,9 @@ class ReplayImu final : public hal::Imu {
   ReplayClock& clock_;
   std::atomic<bool> running_{false};
   std::size_t next_ = 0;  // next row to hand out (reader thread only)
+  // Max mode: the camera's next frame as last seen, and since when (reader thread only).
+  int64_t stalled_camera_next_ns_ = INT64_MIN;
+  int64_t stalled_since_ns_ = 0;
   std::size_t skipped_next_ = 0;  // next entry of imu_csv_report().skipped_before_row (reader thread)
   std::atomic<uint64_t> samples_{0};
   std::atomic<uint64_t> rejected_{0};
