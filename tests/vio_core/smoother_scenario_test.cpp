@@ -164,6 +164,9 @@ TEST(SlidingWindowSmoother, RejectsAnUnusableConfiguration) {
   c = SmootherConfig{};
   c.reprojection_sigma_px = 0.0;
   EXPECT_THROW(SlidingWindowSmoother(c, sc.noise(), sc.cam0()), std::invalid_argument);
+  c = SmootherConfig{};
+  c.estimate_time_offset = true;  // not in this build: refused, not silently ignored
+  EXPECT_THROW(SlidingWindowSmoother(c, sc.noise(), sc.cam0()), std::invalid_argument);
 }
 
 }  // namespace

@@ -93,6 +93,9 @@ SlidingWindowSmoother::SlidingWindowSmoother(const SmootherConfig& config, const
   if (!(config.huber_threshold_px > 0.0)) bad("huber_threshold_px must be > 0");
   if (!(config.imu_noise_scale > 0.0)) bad("imu_noise_scale must be > 0");
   if (config.min_observations < 2) bad("min_observations must be >= 2");
+  // Accepted by the configuration for forward compatibility; refused rather than ignored.
+  if (config.estimate_time_offset) bad("estimate_time_offset: online time-offset estimation is not in this build");
+  if (config.estimate_extrinsics) bad("estimate_extrinsics: online extrinsic refinement is not in this build");
   if (!(noise.gyro_noise_density > 0.0 && noise.accel_noise_density > 0.0 && noise.gyro_random_walk > 0.0 &&
         noise.accel_random_walk > 0.0)) {
     bad("IMU noise densities and random walks must be > 0");

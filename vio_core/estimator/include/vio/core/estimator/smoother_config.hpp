@@ -19,6 +19,7 @@ struct SmootherConfig {
   // real IMU's noise; vibration and unmodelled effects make the effective noise larger (EuRoC's MAV:
   // about x7, measured on V1_02 in tests/vio_core/imu_preintegrator_real_data_test).
   double imu_noise_scale = 1.0;
+  // Not in this build: the smoother refuses true (std::invalid_argument) rather than ignoring it.
   bool estimate_time_offset = false;  // online camera-IMU time offset td (t_imu = t_cam + td)
   bool estimate_extrinsics = false;   // online refinement of T_i_c
 };
