@@ -6,6 +6,7 @@
 
 #include <algorithm>
 
+#include "fault_case_support.hpp"  // fault_table_row, format
 #include "vi_replay_support.hpp"
 #include "vio/firmware/visual_inertial_estimator.hpp"
 
@@ -80,18 +81,29 @@ TEST(VisualInertialEstimatorFaults, BlackFramesForTwoSeconds) {
   ASSERT_FALSE(during.empty());
   EXPECT_EQ(std::count(during.begin(), during.end(), EstimatorStatus::tracking), 0);
   EXPECT_LT(time_to_tracking(f.replay, 7.0), 1.5);
+  fault_table_row("camera: black frames 2 s (black=5-7)", "no tracking claimed in 5.2-7 s; never lost; no reset; tracking <= 1.5 s after; ATE < 0.3 m",
+                  format("tracking poses in 5.2-7 s: %zu of %zu; tracking after %.2f s; ATE rmse %.3f m",
+                         static_cast<std::size_t>(std::count(during.begin(), during.end(), EstimatorStatus::tracking)), during.size(),
+                         time_to_tracking(f.replay, 7.0), f.replay.ate_rmse_m));
 }
 
 TEST(VisualInertialEstimatorFaults, HalfTheFramesDropped) {
   const FaultRun f = run_with_faults("vio_fw_vi_drop", "drop=0.5");
   expect_common(f, 0.3);
   EXPECT_GT(status_share(f.replay.publisher, EstimatorStatus::tracking), 0.5);
+  fault_table_row("camera: 50 % frames dropped (drop=0.5)", "never lost; no reset; tracking > 50 %; ATE < 0.3 m",
+                  format("tracking %.0f %%; ATE rmse %.3f m", 100 * status_share(f.replay.publisher, EstimatorStatus::tracking),
+                         f.replay.ate_rmse_m));
 }
 
 TEST(VisualInertialEstimatorFaults, DarkSegment) {
   const FaultRun f = run_with_faults("vio_fw_vi_dark", "dark=5-8");
   expect_common(f, 0.3);
   EXPECT_LT(time_to_tracking(f.replay, 8.0), 1.5);
+  fault_table_row("camera: 3 s dark segment (dark=5-8, gain x0.05)", "never lost; no reset; tracking <= 1.5 s after; ATE < 0.3 m",
+                  format("tracking %.0f %%; tracking after %.2f s; ATE rmse %.3f m",
+                         100 * status_share(f.replay.publisher, EstimatorStatus::tracking), time_to_tracking(f.replay, 8.0),
+                         f.replay.ate_rmse_m));
 }
 
 TEST(VisualInertialEstimatorFaults, FrozenFramesForOneSecond) {
@@ -104,6 +116,11 @@ TEST(VisualInertialEstimatorFaults, FrozenFramesForOneSecond) {
   ASSERT_FALSE(during.empty());
   EXPECT_EQ(std::count(during.begin(), during.end(), EstimatorStatus::tracking), 0);
   EXPECT_LT(time_to_tracking(f.replay, 6.0), 1.5);
+  fault_table_row("camera: frozen frames 1 s (freeze=5-6)", "repeats recognised; no tracking claimed in 5.1-6 s; tracking <= 1.5 s after; ATE < 0.3 m",
+                  format("%llu frozen frames; tracking poses in 5.1-6 s: %zu of %zu; tracking after %.2f s; ATE rmse %.3f m",
+                         static_cast<unsigned long long>(f.counters.frames_frozen),
+                         static_cast<std::size_t>(std::count(during.begin(), during.end(), EstimatorStatus::tracking)), during.size(),
+                         time_to_tracking(f.replay, 6.0), f.replay.ate_rmse_m));
 }
 
 }  // namespace
