@@ -131,7 +131,8 @@ TEST(CanBusFaults, PipelineNeverBlocksRefusedFramesAreCountedAndTheBusRecovers) 
   const std::uint64_t epochs_after = pub.epochs - last.at_end.epochs;
   const std::uint64_t out_after = pub.can_frames_out - last.at_end.can_frames_out;
   const std::uint64_t failed_after = pub.can_frames_failed - last.at_end.can_frames_failed;
-  ASSERT_GT(epochs_after, 500U);
+  // ~500 epochs of data follow the last outage; the poll may see its end a few epochs late.
+  ASSERT_GE(epochs_after, 450U);
   EXPECT_GE(out_after, 5 * epochs_after);
   EXPECT_LE(failed_after, 8U);
   const double frames_per_epoch = static_cast<double>(out_after) / static_cast<double>(epochs_after);

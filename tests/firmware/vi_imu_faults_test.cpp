@@ -96,7 +96,11 @@ TEST(VisualInertialImuFaults, Gap50ms) {
 }
 
 TEST(VisualInertialImuFaults, Gap1s) {
-  // Paced at 2x real time (Gap1sAtMaxSpeed below replays the same gap at max speed).
+  // Paced at 2x real time (Gap1sAtMaxSpeed below replays the same gap at max speed). Paced means
+  // the result depends on keeping up with the clock: not meaningful in a sanitizer build.
+#if defined(__SANITIZE_THREAD__) || defined(__SANITIZE_ADDRESS__)
+  GTEST_SKIP() << "paced replay: timing-dependent, measured in the release preset";
+#endif
   const ImuCase c = run_imu_case("vio_fw_vi_imu_gap1s", "imu_gap=5-6", 12.0, {}, 2.0);
   expect_common(c, 0.5);
   const double gap = max_pose_gap_s(c.f.r);
