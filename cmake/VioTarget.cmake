@@ -8,8 +8,9 @@ function(vio_target_sanitizers target)
     list(JOIN VIO_SANITIZE "," _san)
     target_compile_options(${target} PRIVATE -fsanitize=${_san} -fno-omit-frame-pointer -fno-sanitize-recover=all)
     # The sanitizers' inserted checks make GCC's -Wnull-dereference flag libstdc++'s own code
-    # (std::vector::size after inlining); the sanitizer itself catches real null dereferences.
-    target_compile_options(${target} PRIVATE $<$<COMPILE_LANGUAGE:CXX>:-Wno-null-dereference>)
+    # (std::vector::size after inlining), and GCC 12's -Wmaybe-uninitialized flag std::function
+    # inside std::regex's compiler; the sanitizers themselves catch the real faults.
+    target_compile_options(${target} PRIVATE $<$<COMPILE_LANGUAGE:CXX>:-Wno-null-dereference -Wno-maybe-uninitialized>)
     target_link_options(${target} PUBLIC -fsanitize=${_san})
   endif()
 endfunction()
