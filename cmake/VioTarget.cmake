@@ -10,7 +10,10 @@ function(vio_target_sanitizers target)
     # The sanitizers' inserted checks make GCC's -Wnull-dereference flag libstdc++'s own code
     # (std::vector::size after inlining), and GCC 12's -Wmaybe-uninitialized flag std::function
     # inside std::regex's compiler; the sanitizers themselves catch the real faults.
-    target_compile_options(${target} PRIVATE $<$<COMPILE_LANGUAGE:CXX>:-Wno-null-dereference -Wno-maybe-uninitialized>)
+    target_compile_options(${target} PRIVATE $<$<COMPILE_LANGUAGE:CXX>:-Wno-null-dereference>)
+    if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")  # clang (the fuzz preset) has no such option
+      target_compile_options(${target} PRIVATE $<$<COMPILE_LANGUAGE:CXX>:-Wno-maybe-uninitialized>)
+    endif()
     target_link_options(${target} PUBLIC -fsanitize=${_san})
   endif()
 endfunction()
