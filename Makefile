@@ -22,10 +22,13 @@ test: test-release $(if $(filter true,$(CI)),test-tsan test-asan test-fuzz test-
 test-release: build
 	ctest --preset release -j $(JOBS)
 
+# TSan: the `unit` tests, less the smoother's synthetic scenarios (single-threaded numerics, minutes
+# under TSan; the ASan+UBSan run covers them).
 test-tsan: deps
 	cmake --preset tsan
 	cmake --build --preset tsan -j $(JOBS)
-	ctest --preset tsan -j $(JOBS) -L unit
+	ctest --preset tsan -j $(JOBS) -L unit \
+	  -E '^(SlidingWindowSmoother\.[A-Za-z]+StaysOnTheTrajectory|SmootherAlloc\.[A-Za-z]+SteadyStateAllocatesNothing)$$'
 
 test-asan: deps
 	cmake --preset asan

@@ -60,7 +60,8 @@ endfunction()
 # vio_add_test(<name> LABELS <l...> SOURCES <src...> LIBS <lib...> [TIMEOUT s])
 # One executable per test program; GoogleTest cases are registered individually with their labels.
 # One label per program: gtest_discover_tests writes the properties unquoted, so a list would be
-# split into property/value pairs. The fault matrix is label `faults` (run by the default presets).
+# split into property/value pairs. The fault matrix is label `faults` and long end-to-end replays
+# `e2e` (both run by the release preset; the sanitizer and cross presets run `unit`).
 function(vio_add_test name)
   cmake_parse_arguments(A "" "TIMEOUT" "LABELS;SOURCES;LIBS" ${ARGN})
   add_executable(${name} ${A_SOURCES})

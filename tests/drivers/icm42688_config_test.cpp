@@ -171,7 +171,11 @@ TEST(Spidev, ErrorsNameTheNode) {
     SpidevDevice d(c);
     FAIL() << "configured /dev/null as SPI";
   } catch (const std::runtime_error& e) {
-    EXPECT_EQ(std::string(e.what()).rfind("spidev /dev/null: SPI_IOC_WR_MODE 3 refused (ENOTTY", 0), 0U) << e.what();
+    // The kernel says ENOTTY; qemu-user (the cross build's tests) does not forward SPI ioctls: ENOSYS.
+    const std::string what = e.what();
+    EXPECT_TRUE(what.rfind("spidev /dev/null: SPI_IOC_WR_MODE 3 refused (ENOTTY", 0) == 0 ||
+                what.rfind("spidev /dev/null: SPI_IOC_WR_MODE 3 refused (ENOSYS", 0) == 0)
+        << what;
   }
   c.mode = 4;
   EXPECT_THROW(SpidevDevice{c}, std::invalid_argument);

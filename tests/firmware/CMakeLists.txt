@@ -84,7 +84,9 @@ vio_add_test(replay_timestamp_faults_test LABELS faults SOURCES replay_timestamp
        vio::drivers_fake vio::tools_sim TIMEOUT 180)
 
 # The visual-inertial estimator end to end on a vio-sim corridor, against the IMU-only stage.
-vio_add_test(vi_estimator_replay_test LABELS unit SOURCES vi_estimator_replay_test.cpp
+# Label `e2e`: minutes of sensor time through every thread; the release run takes it, the sanitizer
+# and cross runs (10-20x slower) leave it to the pipeline's own concurrency tests.
+vio_add_test(vi_estimator_replay_test LABELS e2e SOURCES vi_estimator_replay_test.cpp
   LIBS vio::firmware_pipeline vio::firmware_estimator vio::firmware_publisher vio::firmware_config
        vio::drivers_replay vio::core_trajectory vio::tools_sim TIMEOUT 900)
 target_compile_definitions(vi_estimator_replay_test PRIVATE VIO_SHARED_DATA_DIR="${PROJECT_SOURCE_DIR}/../shared/data")
