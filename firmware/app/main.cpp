@@ -92,6 +92,8 @@ int run(const vio::firmware::CliOptions& opt) {
   firmware::VisualInertialEstimatorConfig estimator_config;
   estimator_config.front_end = cfg.frontend;
   estimator_config.smoother = cfg.smoother;
+  constexpr double kDegToRad = 0.017453292519943295, kGravityMps2 = 9.80665;
+  estimator_config.imu_range = core::ImuRange{cfg.sensors.imu.gyro_range_dps * kDegToRad, cfg.sensors.imu.accel_range_g * kGravityMps2};
   std::unique_ptr<firmware::VisualInertialEstimator> estimator_owner;
   try {
     estimator_owner =
@@ -102,7 +104,8 @@ int run(const vio::firmware::CliOptions& opt) {
     return firmware::kExitConfig;
   }
   firmware::VisualInertialEstimator& estimator = *estimator_owner;
-  firmware::PosePublisher publisher(state, noise, sources.can_bus(), firmware::pose_can_config(cfg), sources.lossless());
+  firmware::PosePublisher publisher(state, noise, sources.can_bus(), firmware::pose_can_config(cfg), sources.lossless(),
+                                    estimator_config.imu_range);
 
   // --record: the recorder on the pipeline's sensor tap.
   std::unique_ptr<firmware::SensorRecorder> recorder;

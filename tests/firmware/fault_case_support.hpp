@@ -18,6 +18,7 @@
 #include <vector>
 
 #include "vi_replay_support.hpp"
+#include "vio/core/imu/imu_range.hpp"
 #include "vio/drivers/replay/euroc_dataset.hpp"
 #include "vio/firmware/visual_inertial_estimator.hpp"
 #include "vio/hal/camera.hpp"
@@ -26,8 +27,12 @@
 
 namespace vio::firmware::test {
 
+// Full scale of the simulator's IMU (an ADIS16448, as EuRoC's): what its imu_saturate fault clips to.
+inline core::ImuRange sim_imu_range() { return core::ImuRange{tools::kGyroFullScaleRps, tools::kAccelFullScaleMps2}; }
+
 struct FaultReplayOptions {
   drivers::EurocDatasetOptions dataset;
+  core::ImuRange imu_range = sim_imu_range();  // the publisher's
   hal::CanBus* bus = nullptr;
   // Called every millisecond on the test thread while the replay runs (e.g. to break the bus).
   std::function<void(const PosePublisher&)> poll;
@@ -64,7 +69,7 @@ inline FaultReplay replay_faulty(const fs::path& dir, SampleSink& estimator, rt:
   }
   drivers::ReplayImu imu(ds, *clock);
   drivers::ReplayCamera camera(ds, *clock);
-  PosePublisher publisher(state, noise, o.bus, PoseCanConfig{});
+  PosePublisher publisher(state, noise, o.bus, PoseCanConfig{}, false, o.imu_range);
   SensorPipelineConfig config;
   config.lossless = o.speed == drivers::ReplayClockOptions::kMaxSpeed;  // max speed: nothing may be lost
   SensorPipeline pipeline(imu, camera, estimator, config, &publisher);
@@ -126,6 +131,7 @@ inline tools::SimulationConfig fault_sim_config(const std::string& faults, doubl
 inline VisualInertialEstimatorConfig fault_vi_config() {
   VisualInertialEstimatorConfig vc = replay_test_config();
   vc.static_init.window_s = 0.5;  // the profile rests ~0.9 s once the simulator's guard time is cut off
+  vc.imu_range = sim_imu_range();
   return vc;
 }
 

@@ -89,6 +89,57 @@ TEST(PosePublisher, EpochPerSampleAndStateTakeOver) {
   EXPECT_EQ(pub.stats().state_resets, 1U);
 }
 
+// A state stamped after the sample being published (the estimator dead-reckons at IMU times and can
+// run ahead of the publisher in a lossless replay) waits until the samples reach it; its status
+// counts at once.
+TEST(PosePublisher, StateAheadOfTheSampleWaitsForItsTime) {
+  rt::LatestValue<StateSnapshot> channel;
+  PosePublisher pub(channel, euroc_noise(), nullptr, PoseCanConfig{});
+  StateSnapshot first = level_state(0, {1.0, 0.0, 0.0}, 0);
+  first.status = EstimatorStatus::tracking;
+  channel.publish(first);
+  for (std::uint64_t k = 0; k < 10; ++k) pub.on_imu(at_rest(static_cast<std::int64_t>(k) * kDt, k), 0);
+  PublishedPose p;
+  while (pub.pop_pose(p)) EXPECT_EQ(p.status, EstimatorStatus::tracking);
+
+  channel.publish(level_state(20 * kDt, {7.0, 0.0, 0.0}, 0));  // inertial_only, 10 samples ahead
+  for (std::uint64_t k = 10; k < 20; ++k) {
+    pub.on_imu(at_rest(static_cast<std::int64_t>(k) * kDt, k), 0);
+    ASSERT_TRUE(pub.pop_pose(p));
+    EXPECT_NEAR(p.p_w_m[0], 1.0, 1e-9) << "a state from the future taken over at sample " << k;
+    EXPECT_EQ(p.status, EstimatorStatus::inertial_only) << "the newest status is not sent at once";
+  }
+  pub.on_imu(at_rest(20 * kDt, 20), 0);
+  ASSERT_TRUE(pub.pop_pose(p));
+  EXPECT_NEAR(p.p_w_m[0], 7.0, 1e-9) << "not taken over when the samples reached it";
+}
+
+// Samples at full scale are not propagated: the pose holds over them, and tracking is not claimed.
+TEST(PosePublisher, SaturatedSamplesHoldThePoseAndAreNotTracking) {
+  rt::LatestValue<StateSnapshot> channel;
+  PosePublisher pub(channel, euroc_noise(), nullptr, PoseCanConfig{}, false, core::ImuRange{34.9, 156.9});
+  StateSnapshot s = level_state(0, {0.0, 0.0, 0.0}, 0);
+  s.status = EstimatorStatus::tracking;
+  channel.publish(s);
+  pub.on_imu(at_rest(0, 0), 0);
+  for (std::uint64_t k = 1; k <= 20; ++k) {
+    hal::ImuSample shock = at_rest(static_cast<std::int64_t>(k) * kDt, k);
+    shock.accel_mps2 = {156.9, -156.9, 156.9};  // clipped at +-16 g
+    pub.on_imu(shock, 0);
+  }
+  pub.on_imu(at_rest(21 * kDt, 21), 0);
+  PublishedPose p;
+  std::size_t n = 0, tracking = 0;
+  while (pub.pop_pose(p)) {
+    ++n;
+    if (p.status == EstimatorStatus::tracking) ++tracking;
+    // 100 ms of +-16 g integrated would move it metres; left out, it stays within the rest state.
+    EXPECT_LT(std::abs(p.p_w_m[0]) + std::abs(p.p_w_m[1]) + std::abs(p.p_w_m[2]), 1e-6) << "at pose " << n;
+  }
+  EXPECT_EQ(n, 22U);
+  EXPECT_EQ(tracking, 2U) << "only the two real samples may say tracking";
+}
+
 TEST(PosePublisher, FullBusIsCountedNeverWaitedFor) {
   drivers::FakeClock clock;
   drivers::FakeCanBus bus(clock, 4096);

@@ -128,46 +128,50 @@ TEST(VisualInertialImuFaults, Gap1s) {
 TEST(VisualInertialImuFaults, Gap1sAtMaxSpeed) {
   const ImuCase c = run_imu_case("vio_fw_vi_imu_gap1s_max", "imu_gap=5-6", 12.0, {}, drivers::ReplayClockOptions::kMaxSpeed,
                                  30.0);
-  EXPECT_EQ(c.f.r.pipeline.imu_published, c.f.dataset_imu) << "the replay hung in the IMU gap";
+  ASSERT_EQ(c.f.r.pipeline.imu_published, c.f.dataset_imu) << "the replay hung in the IMU gap";
+  // At max speed the frames inside the gap reach the smoother with the first sample after it: the
+  // interval spans the 1 s hole and is refused (max_imu_gap_s), not bridged by one held sample.
+  expect_common(c, 0.5);
+  EXPECT_EQ(c.counters.imu_breaks, 1U);
+  EXPECT_EQ(c.counters.resets, 1U);
+  const double back = seconds_to_tracking(c.f.r, 6.0);
+  EXPECT_LT(back, 2.0);
+  const double step = max_position_step_m(c.f.r);
+  EXPECT_LT(step, 0.3) << "the output frame jumps";
+  fault_table_row("IMU gap 1 s at max speed (imu_gap=5-6, lossless replay)",
+                  "no hang; interval across the hole refused, 1 reset; tracking <= 2 s after; position step < 0.3 m; "
+                  "ATE < 0.5 m",
+                  format("tracking after %.2f s; max step %.3f m; ", back, step) + vi_measured(c.f, c.counters.resets));
 }
 
 TEST(VisualInertialImuFaults, SaturatedReadings) {
-  // 200 ms at full scale, sign alternating per sample: a shock beyond the IMU's range. What holds
-  // today: no hang, a pose per sample, never lost, the output continuous. The accuracy after the
-  // shock does not (see DISABLED_SaturatedReadingsDivergenceDetectedOrBounded).
+  // 200 ms at full scale, sign alternating per sample: a shock beyond the IMU's range. The samples
+  // at full scale are left out (estimator and publisher), which is a 200 ms hole: dead reckoning
+  // across it, then one counted restart at the first frame after it with a moving start's priors.
   const ImuCase c = run_imu_case("vio_fw_vi_imu_sat", "imu_saturate=5-5.2");
   const ReplayResult& r = c.f.r;
-  EXPECT_EQ(r.publisher.epochs, r.pipeline.imu_published);
-  EXPECT_EQ(r.pipeline.imu_published, c.f.dataset_imu);
-  EXPECT_EQ(r.pipeline.imu_dropped, 0U);
-  EXPECT_EQ(status_share(r.publisher, EstimatorStatus::lost), 0.0);
-  EXPECT_EQ(broken_poses(r), 0U);
-  EXPECT_LT(max_pose_gap_s(r), 0.0051);
-  EXPECT_LE(c.counters.resets, 1U);
+  expect_common(c, 0.5);
+  EXPECT_LT(max_pose_gap_s(r), 0.0051) << "a pose per sample, saturated ones included";
+  const double rate_hz = 1e9 / static_cast<double>(c.imu_period_ns);
+  EXPECT_NEAR(static_cast<double>(c.counters.imu_saturated), 0.2 * rate_hz, 1.5) << "every clipped sample left out";
+  EXPECT_EQ(c.counters.imu_breaks, 1U);
+  EXPECT_EQ(c.counters.resets, 1U);
+  EXPECT_EQ(count_status(statuses_in(r, 5.0, 5.2), EstimatorStatus::tracking), 0U)
+      << "tracking claimed over samples that are no measurements";
   const double step = max_position_step_m(r);
-  EXPECT_LT(step, 0.5);
+  EXPECT_LT(step, 0.3) << "the output frame jumps";
+  const double back = seconds_to_tracking(r, 5.2);
+  EXPECT_LT(back, 2.0);
   const std::vector<EstimatorStatus> after = statuses_in(r, 5.2, 12.0);
   const double tracking_after = after.empty() ? 0.0 : static_cast<double>(count_status(after, EstimatorStatus::tracking)) /
                                                           static_cast<double>(after.size());
+  EXPECT_GT(tracking_after, 0.7);
   fault_table_row("IMU saturated 200 ms (imu_saturate=5-5.2)",
-                  "pose per sample; never lost; <= 1 reset; position step < 0.5 m (accuracy after the shock: open, see "
-                  "DISABLED_ test)",
-                  format("tracking %.0f %% of the poses after the shock; max step %.3f m; ", 100 * tracking_after, step) +
+                  "clipped samples left out, pose per sample, never tracking over them; 1 reset; tracking <= 2 s after, "
+                  "> 70 % after; position step < 0.3 m; ATE < 0.5 m",
+                  format("%llu samples left out; tracking after %.2f s, %.0f %% of the poses after; max step %.3f m; ",
+                         static_cast<unsigned long long>(c.counters.imu_saturated), back, 100 * tracking_after, step) +
                       vi_measured(c.f, c.counters.resets));
-}
-
-// BUG (firmware/estimator, reported): after 200 ms of saturated IMU readings (5.0-5.2 s) the
-// estimator tracks briefly (5.65-6.25 s) and then stays inertial_only, dead-reckoning, for the
-// whole rest of the run (6 s) without a reset: ATE rmse ~9 m, max ~24 m on a 5.7 m path (seed 5).
-// The status is truthful (inertial_only), but the divergence is not detected (the bounds of
-// VisualInertialEstimatorConfig are not reached), vision never takes over again, and nothing
-// re-initialises. Issue 7 asks: detected, re-initialised, tracking resumes. Enable once fixed.
-TEST(VisualInertialImuFaults, DISABLED_SaturatedReadingsDivergenceDetectedOrBounded) {
-  const ImuCase c = run_imu_case("vio_fw_vi_imu_sat2", "imu_saturate=5-5.2");
-  EXPECT_TRUE(c.f.r.ate_rmse_m < 0.5 || c.counters.resets >= 1U)
-      << "ATE rmse " << c.f.r.ate_rmse_m << " m and no reset: a silent divergence";
-  EXPECT_LT(c.f.r.ate_rmse_m, 0.5);
-  EXPECT_GT(count_status(statuses_in(c.f.r, 8.0, 12.0), EstimatorStatus::tracking), 0U) << "tracking never resumed";
 }
 
 TEST(VisualInertialImuFaults, DuplicatedOutOfOrderAndJumpingStamps) {

@@ -16,6 +16,7 @@ vio_add_test(trajectory_metrics_test LABELS unit
 set(VIO_IMU_TEST_DEFS VIO_SHARED_DATA_DIR="${PROJECT_SOURCE_DIR}/../shared/data")
 vio_add_test(imu_so3_test LABELS unit SOURCES imu_so3_test.cpp LIBS vio::core_imu)
 vio_add_test(imu_preintegrator_test LABELS unit SOURCES imu_preintegrator_test.cpp LIBS vio::core_imu)
+vio_add_test(imu_range_test LABELS unit SOURCES imu_range_test.cpp LIBS vio::core_imu)
 vio_add_test(imu_euroc_test LABELS unit SOURCES imu_euroc_test.cpp LIBS vio::core_imu)
 target_compile_definitions(imu_euroc_test PRIVATE ${VIO_IMU_TEST_DEFS})
 vio_add_test(imu_static_propagator_test LABELS unit SOURCES imu_static_propagator_test.cpp

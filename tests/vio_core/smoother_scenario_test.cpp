@@ -154,6 +154,21 @@ TEST(SlidingWindowSmoother, RefusesFramesItCannotUse) {
   f.t_ns = 1'100'000'000;  // beyond the IMU
   EXPECT_EQ(sm.add_frame(f).rejection, FrameRejection::kImuNotCovering);
   EXPECT_EQ(sm.frames(), 1);
+  // Covered, but across a 150 ms hole (longer than max_imu_gap_s = 0.1): not bridged.
+  sm.add_imu(sc.imu(1'150'000'000));
+  for (int64_t t = 1'155'000'000; t <= 1'300'000'000; t += 5'000'000) sm.add_imu(sc.imu(t));
+  f = sc.frame(1'200'000'000);
+  EXPECT_EQ(sm.add_frame(f).rejection, FrameRejection::kImuGap);
+  EXPECT_EQ(sm.frames(), 1);
+  // With max_imu_gap_s = 0.2 the same hole is bridged.
+  SmootherConfig wide;
+  wide.max_imu_gap_s = 0.2;
+  SlidingWindowSmoother sw(wide, sc.noise(), sc.cam0());
+  for (int64_t t = 0; t <= 1'000'000'000; t += 5'000'000) sw.add_imu(sc.imu(t));
+  ASSERT_TRUE(sw.initialize(sc.truth(1'000'000'000), test::scenario_initial_covariance()));
+  for (int64_t t = 1'150'000'000; t <= 1'300'000'000; t += 5'000'000) sw.add_imu(sc.imu(t));
+  EXPECT_EQ(sw.add_frame(f).rejection, FrameRejection::kNone) << "max_imu_gap_s = 0.2 bridges 150 ms";
+  EXPECT_EQ(sw.frames(), 2);
 }
 
 TEST(SlidingWindowSmoother, RejectsAnUnusableConfiguration) {
@@ -163,6 +178,9 @@ TEST(SlidingWindowSmoother, RejectsAnUnusableConfiguration) {
   EXPECT_THROW(SlidingWindowSmoother(c, sc.noise(), sc.cam0()), std::invalid_argument);
   c = SmootherConfig{};
   c.reprojection_sigma_px = 0.0;
+  EXPECT_THROW(SlidingWindowSmoother(c, sc.noise(), sc.cam0()), std::invalid_argument);
+  c = SmootherConfig{};
+  c.max_imu_gap_s = 0.0;
   EXPECT_THROW(SlidingWindowSmoother(c, sc.noise(), sc.cam0()), std::invalid_argument);
   c = SmootherConfig{};
   c.estimate_time_offset = true;  // not in this build: refused, not silently ignored

@@ -423,6 +423,8 @@ std::vector<Field> make_table() {
   t.push_back(integer("sensors.imu.data_ready.line", -1, 65535, [](F& c) -> int& { return c.sensors.imu.data_ready.line; }));
   t.push_back(number("sensors.imu.rate_hz", 0.0, true, 10000.0, [](F& c) -> double& { return c.sensors.imu.rate_hz; }));
   t.push_back(axis_map("sensors.imu.axis_map"));
+  t.push_back(number("sensors.imu.gyro_range_dps", 0.0, false, 100000.0, [](F& c) -> double& { return c.sensors.imu.gyro_range_dps; }));
+  t.push_back(number("sensors.imu.accel_range_g", 0.0, false, 1000.0, [](F& c) -> double& { return c.sensors.imu.accel_range_g; }));
   // calibration
   t.push_back(camchain_source());
   t.push_back(imu_source());
@@ -472,6 +474,7 @@ std::vector<Field> make_table() {
   t.push_back(number(sm + "huber_threshold_px", 0.0, true, 100.0, [](F& c) -> double& { return c.smoother.huber_threshold_px; }));
   t.push_back(integer(sm + "min_observations", 2, 100, [](F& c) -> int& { return c.smoother.min_observations; }));
   t.push_back(number(sm + "imu_noise_scale", 0.0, true, 1000.0, [](F& c) -> double& { return c.smoother.imu_noise_scale; }));
+  t.push_back(number(sm + "max_imu_gap_s", 0.0, true, 10.0, [](F& c) -> double& { return c.smoother.max_imu_gap_s; }));
   t.push_back(boolean(sm + "estimate_time_offset", [](F& c) -> bool& { return c.smoother.estimate_time_offset; }));
   t.push_back(boolean(sm + "estimate_extrinsics", [](F& c) -> bool& { return c.smoother.estimate_extrinsics; }));
   // threads

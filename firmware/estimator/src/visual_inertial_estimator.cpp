@@ -73,20 +73,22 @@ void VisualInertialEstimator::start_smoother(const core::WindowState& x0, const 
   last_good_ = x0;
 }
 
-void VisualInertialEstimator::restart_from(const core::WindowState& x, bool count_reset) {
+void VisualInertialEstimator::restart_from(const core::WindowState& x, bool count_reset, double tilt_sigma_rad,
+                                           double velocity_sigma_mps) {
   // Position and yaw tight around the current values (the gauge, and a continuous output frame);
-  // everything else as uncertain as after a start from rest.
+  // everything else as uncertain as after a start from rest (or as given).
+  const double s_tilt = tilt_sigma_rad;
   core::Matrix15d P = core::Matrix15d::Zero();
   for (int k = 0; k < 3; ++k) {
-    P(core::kRot + k, core::kRot + k) = 0.05 * 0.05;
-    P(core::kVel + k, core::kVel + k) = 0.5 * 0.5;
+    P(core::kRot + k, core::kRot + k) = s_tilt * s_tilt;
+    P(core::kVel + k, core::kVel + k) = velocity_sigma_mps * velocity_sigma_mps;
     P(core::kPos + k, core::kPos + k) = 1e-6;
     P(core::kBg + k, core::kBg + k) = 0.01 * 0.01;
     P(core::kBa + k, core::kBa + k) = 0.2 * 0.2;
   }
   // Yaw: the body-frame rotation error along the world's vertical.
   const Eigen::Vector3d up_i = x.nav.R_w_i.transpose() * Eigen::Vector3d::UnitZ();
-  P.block<3, 3>(core::kRot, core::kRot) -= (0.05 * 0.05 - 1e-6) * up_i * up_i.transpose();
+  P.block<3, 3>(core::kRot, core::kRot) -= (s_tilt * s_tilt - 1e-6) * up_i * up_i.transpose();
   start_smoother(x, P);
   if (count_reset) {
     reset_count_.fetch_add(1, std::memory_order_relaxed);
@@ -131,6 +133,16 @@ bool VisualInertialEstimator::diverged(const core::WindowState& x) const {
 
 void VisualInertialEstimator::on_imu(const hal::ImuSample& sample) noexcept {
   const core::ImuMeasurement m = to_measurement(sample);
+  if (config_.imu_range.saturated(m)) {
+    // Not a measurement: left out, so the smoother sees a hole it will not bridge. The output says
+    // at once that it is dead reckoning (and the publisher holds its propagation over such samples).
+    imu_saturated_.fetch_add(1, std::memory_order_relaxed);
+    if (started_ && !dead_reckoning_active_) {
+      enter_dead_reckoning();
+      publish_dead_reckoning();
+    }
+    return;
+  }
   if (!smoother_.add_imu(m)) return;  // not after the previous sample, or not finite
   t_last_imu_ns_ = m.t_ns;
   if (t_first_imu_ns_ < 0) t_first_imu_ns_ = m.t_ns;
@@ -155,6 +167,13 @@ void VisualInertialEstimator::on_imu(const hal::ImuSample& sample) noexcept {
     dead_reckoning_.add(m);
   }
   if (dead_reckoning_publish_phase_++ % kDeadReckoningPublishEvery == 0) publish_dead_reckoning();
+}
+
+void VisualInertialEstimator::restart_after_imu_break() {
+  if (!dead_reckoning_active_) enter_dead_reckoning();  // carries last_good_ across the hole
+  restart_from(core::WindowState{dead_reckoning_.state(), dead_reckoning_.bias()}, true,
+               config_.moving_start_tilt_sigma_rad, config_.moving_start_velocity_sigma_mps);
+  imu_breaks_.fetch_add(1, std::memory_order_relaxed);
 }
 
 void VisualInertialEstimator::enter_dead_reckoning() {
@@ -217,9 +236,13 @@ void VisualInertialEstimator::on_frame(const hal::Frame& frame) noexcept {
   t_prev_frame_imu_ns_ = t_imu;
 
   core::SmootherUpdate u = smoother_.add_frame(tracked_);
-  if (u.rejection == core::FrameRejection::kImuNotCovering && dead_reckoning_active_) {
-    // The gap outgrew what the smoother can bridge: restart it where dead reckoning has got to.
-    restart_from(core::WindowState{dead_reckoning_.state(), dead_reckoning_.bias()}, true);
+  if ((u.rejection == core::FrameRejection::kImuGap || u.rejection == core::FrameRejection::kImuNotCovering) &&
+      t_last_imu_ns_ >= u.t_ns) {
+    // The IMU has reached past this frame, across a hole longer than the smoother bridges (or than
+    // its buffer): restart it where dead reckoning has got to. That state is at the newest IMU
+    // sample, at or after this frame, so the restarted window begins with the next frame. While the
+    // IMU has not reached the frame yet (inside the hole) the frame is just not used.
+    restart_after_imu_break();
     u = smoother_.add_frame(tracked_);
   }
   last_update_ = u;
@@ -260,6 +283,8 @@ VisualInertialEstimatorCounters VisualInertialEstimator::counters() const noexce
   c.moving_starts = moving_starts_.load(std::memory_order_relaxed);
   c.frames_frozen = frames_frozen_.load(std::memory_order_relaxed);
   c.inertial_only_published = inertial_only_published_.load(std::memory_order_relaxed);
+  c.imu_saturated = imu_saturated_.load(std::memory_order_relaxed);
+  c.imu_breaks = imu_breaks_.load(std::memory_order_relaxed);
   return c;
 }
 

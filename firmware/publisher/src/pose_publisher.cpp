@@ -41,8 +41,14 @@ struct PosePublisher::Buffers {
 };
 
 PosePublisher::PosePublisher(rt::LatestValue<StateSnapshot>& state, const core::ImuNoise& noise, hal::CanBus* bus,
-                             const PoseCanConfig& can_config, bool wait_for_bus)
-    : state_(state), bus_(bus), wait_for_bus_(wait_for_bus), encoder_(can_config), propagator_(noise), buffers_(std::make_unique<Buffers>()) {}
+                             const PoseCanConfig& can_config, bool wait_for_bus, const core::ImuRange& imu_range)
+    : state_(state),
+      bus_(bus),
+      wait_for_bus_(wait_for_bus),
+      encoder_(can_config),
+      propagator_(noise),
+      imu_range_(imu_range),
+      buffers_(std::make_unique<Buffers>()) {}
 
 PosePublisher::~PosePublisher() = default;
 
@@ -82,23 +88,45 @@ void PosePublisher::on_imu(const hal::ImuSample& sample, std::int64_t read_mono_
   const core::ImuMeasurement m = to_measurement(sample);
   StateSnapshot snapshot;
   std::uint64_t version = 0;
+  // Never propagate from a state ahead of the sample's own time (the estimator dead-reckons at IMU
+  // times and, in a lossless replay, may run ahead): the pose would jump forward by the lead. Such a
+  // state waits in pending_ until the samples reach it; a newer one stays unread meanwhile, so the
+  // states are taken in order. The status is the newest known at once: it is what the estimator
+  // knows now (vision gone, say), whatever the time of its state, once there is a pose to qualify.
   if (state_.try_read(snapshot, version) && version != state_version_ && version != 0) {
-    state_version_ = version;
-    take_over(snapshot);
+    if (have_state_) status_ = snapshot.status;  // (before the first state: initialising, no pose)
+    if (snapshot.t_ns <= sample.t_ns) {
+      state_version_ = version;
+      have_pending_ = false;
+      take_over(snapshot);
+    } else if (!have_pending_) {
+      state_version_ = version;
+      pending_ = snapshot;
+      have_pending_ = true;
+    }
+  }
+  if (have_pending_ && pending_.t_ns <= sample.t_ns) {
+    take_over(pending_);
+    have_pending_ = false;
   }
   auto& b = *buffers_;
-  b.history[b.history_next] = m;
-  b.history_next = (b.history_next + 1) % kHistory;
-  if (b.history_count < kHistory) ++b.history_count;
+  const bool saturated = imu_range_.saturated(m);
+  if (!saturated) {
+    b.history[b.history_next] = m;
+    b.history_next = (b.history_next + 1) % kHistory;
+    if (b.history_count < kHistory) ++b.history_count;
+  }
+  // A clipped sample is no measurement: never claim vision-backed tracking over it.
+  const EstimatorStatus status = saturated && status_ == EstimatorStatus::tracking ? EstimatorStatus::inertial_only : status_;
 
   CanPose pose;
   pose.t_ns = sample.t_ns;
-  pose.status = to_can_status(status_);
+  pose.status = to_can_status(status);
   pose.reset_counter = reset_counter_;
   pose.tracked_features = tracked_features_;  // of the estimator's newest frame
   pose.inliers = inliers_;
   if (have_state_) {
-    propagator_.add(m);
+    if (!saturated) propagator_.add(m);
     const core::NavState& x = propagator_.state();
     const Eigen::Quaterniond q(x.R_w_i);
     pose.p_w_i = {x.p_w.x(), x.p_w.y(), x.p_w.z()};
@@ -117,7 +145,7 @@ void PosePublisher::on_imu(const hal::ImuSample& sample, std::int64_t read_mono_
     const Eigen::Matrix3d cov_att_w = x.R_w_i * P.topLeftCorner<3, 3>() * x.R_w_i.transpose();
     pose.yaw_sigma_rad = std::sqrt(std::max(0.0, cov_att_w(2, 2)));
     pose.roll_pitch_sigma_rad = std::sqrt(std::max(0.0, std::max(cov_att_w(0, 0), cov_att_w(1, 1))));
-    pose.imu_only = status_ != EstimatorStatus::tracking;
+    pose.imu_only = status != EstimatorStatus::tracking;
   } else {
     constexpr double nan = std::numeric_limits<double>::quiet_NaN();
     pose.p_w_i = {nan, nan, nan};
@@ -143,10 +171,10 @@ void PosePublisher::on_imu(const hal::ImuSample& sample, std::int64_t read_mono_
   }
   imu_to_can_ns_.record(rt::monotonic_now_ns() - read_mono_ns);
   epochs_.fetch_add(1, std::memory_order_relaxed);
-  by_status_[static_cast<std::size_t>(status_)].fetch_add(1, std::memory_order_relaxed);
+  by_status_[static_cast<std::size_t>(status)].fetch_add(1, std::memory_order_relaxed);
   if (have_state_) {
     poses_.fetch_add(1, std::memory_order_relaxed);
-    if (!b.poses.try_push(PublishedPose{pose.t_ns, pose.p_w_i, pose.q_w_i, status_})) {
+    if (!b.poses.try_push(PublishedPose{pose.t_ns, pose.p_w_i, pose.q_w_i, status})) {
       not_queued_.fetch_add(1, std::memory_order_relaxed);
     }
   }

@@ -92,6 +92,7 @@ SlidingWindowSmoother::SlidingWindowSmoother(const SmootherConfig& config, const
   if (!(config.reprojection_sigma_px > 0.0)) bad("reprojection_sigma_px must be > 0");
   if (!(config.huber_threshold_px > 0.0)) bad("huber_threshold_px must be > 0");
   if (!(config.imu_noise_scale > 0.0)) bad("imu_noise_scale must be > 0");
+  if (!(config.max_imu_gap_s > 0.0)) bad("max_imu_gap_s must be > 0");
   if (config.min_observations < 2) bad("min_observations must be >= 2");
   // Accepted by the configuration for forward compatibility; refused rather than ignored.
   if (config.estimate_time_offset) bad("estimate_time_offset: online time-offset estimation is not in this build");
@@ -186,10 +187,8 @@ SmootherUpdate SlidingWindowSmoother::add_frame(const TrackedFrame& frame) {
   const auto t0 = std::chrono::steady_clock::now();
   deadline_ = t0 + std::chrono::microseconds(static_cast<int64_t>(config_.time_budget_ms * 1e3));
   refresh_preintegrations(u);
-  if (!append_frame(u.t_ns)) {
-    u.rejection = FrameRejection::kImuNotCovering;
-    return u;
-  }
+  u.rejection = append_frame(u.t_ns);
+  if (u.rejection != FrameRejection::kNone) return u;
   associate(frame, u);
   u.keyframe = decide_keyframe(frame);
   keyframe_[static_cast<std::size_t>(frames_ - 1)] = u.keyframe ? 1 : 0;
@@ -228,18 +227,20 @@ void SlidingWindowSmoother::refresh_preintegrations(SmootherUpdate& u) {
   }
 }
 
-bool SlidingWindowSmoother::append_frame(int64_t t_ns) {
-  if (frames_ >= kMaxWindowFrames) return false;  // manage_window keeps frames_ <= window + 1
+FrameRejection SlidingWindowSmoother::append_frame(int64_t t_ns) {
+  // manage_window keeps frames_ <= window + 1
+  if (frames_ >= kMaxWindowFrames) return FrameRejection::kImuNotCovering;
   const auto k = static_cast<std::size_t>(frames_);
   const WindowState& last = states_[k - 1];
   ImuPreintegrator& p = preintegrations_[k];
-  if (!imu_.preintegrate(last.nav.t_ns, t_ns, last.bias, p)) return false;
+  if (!imu_.preintegrate(last.nav.t_ns, t_ns, last.bias, p)) return FrameRejection::kImuNotCovering;
+  if (static_cast<double>(p.longest_sample_gap_ns()) * 1e-9 > config_.max_imu_gap_s) return FrameRejection::kImuGap;
   states_[k].nav = p.predict(last.nav, last.bias);
   states_[k].nav.t_ns = t_ns;
   states_[k].bias = last.bias;
   keyframe_[k] = 0;
   ++frames_;
-  return true;
+  return FrameRejection::kNone;
 }
 
 void SlidingWindowSmoother::associate(const TrackedFrame& frame, SmootherUpdate& u) {

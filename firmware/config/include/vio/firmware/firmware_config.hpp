@@ -56,6 +56,10 @@ struct ImuSensorConfig {
   // Body (IMU frame i) axis k = sign * sensor axis |axis_map[k]| - 1 (1 = x, 2 = y, 3 = z), e.g.
   // {1, -2, -3} for a chip mounted upside down about x. Always a proper rotation (det +1).
   std::array<int, 3> axis_map{1, 2, 3};
+  // Full scale per axis as configured in the device (the icm42688 driver sets +-2000 dps, +-16 g);
+  // readings at it are saturated and the estimator leaves them out. 0 = not checked.
+  double gyro_range_dps = 2000.0;
+  double accel_range_g = 16.0;
 };
 
 struct SensorsConfig {

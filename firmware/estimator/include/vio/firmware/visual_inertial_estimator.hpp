@@ -10,9 +10,14 @@
 //   3. when frames stop coming or repeat the previous image (FrozenFrameDetector), dead-reckons
 //      the last smoothed state with the IMU and publishes that
 //      as inertial_only (the publisher's pose never stops, and never claims vision it does not have),
-//   4. when the smoother diverges (non-finite state, speed or biases beyond physical bounds) or
-//      cannot continue (the IMU gap is longer than its buffer), restarts it from the last good state
-//      with widened uncertainty, keeping the output frame continuous, and counts the reset.
+//   4. when the smoother diverges (non-finite state, speed or biases beyond physical bounds),
+//      restarts it from the last good state with widened uncertainty, keeping the output frame
+//      continuous, and counts the reset,
+//   5. when the IMU record breaks (a hole longer than SmootherConfig::max_imu_gap_s, or saturated
+//      samples: readings at the full scale of imu_range are not measurements and are left out, which
+//      makes a hole), dead-reckons across it and restarts the smoother at the first frame after it
+//      from the dead-reckoned pose with the priors of a moving start (velocity and tilt are what the
+//      hole corrupted), counted as a reset.
 // Front end and smoother allocate up front; OpenCV's calls inside the front end still allocate
 // (measured in tests/vio_core/frontend_alloc_test), the smoother does not.
 #include <atomic>
@@ -28,6 +33,7 @@
 #include "vio/core/frontend/front_end_config.hpp"
 #include "vio/core/frontend/frozen_frame_detector.hpp"
 #include "vio/core/imu/imu_propagator.hpp"
+#include "vio/core/imu/imu_range.hpp"
 #include "vio/core/imu/static_initializer.hpp"
 #include "vio/firmware/sample_sink.hpp"
 #include "vio/firmware/state_snapshot.hpp"
@@ -53,6 +59,8 @@ struct VisualInertialEstimatorConfig {
   double max_speed_mps = 30.0;
   double max_gyro_bias_rps = 0.5;
   double max_accel_bias_mps2 = 2.0;
+  // Full scale of the IMU as configured in the device; samples at it are saturated (left out).
+  core::ImuRange imu_range;
 };
 
 struct VisualInertialEstimatorCounters {
@@ -64,6 +72,8 @@ struct VisualInertialEstimatorCounters {
   std::uint64_t moving_starts = 0;        // initialisations without a still window
   std::uint64_t frames_frozen = 0;        // repeats of the previous image (not used; dead reckoning)
   std::uint64_t inertial_only_published = 0;
+  std::uint64_t imu_saturated = 0;        // samples left out at full scale
+  std::uint64_t imu_breaks = 0;           // restarts after a hole in the IMU record
 };
 
 class VisualInertialEstimator final : public SampleSink {
@@ -89,7 +99,10 @@ class VisualInertialEstimator final : public SampleSink {
 
  private:
   void start_smoother(const core::WindowState& x0, const core::Matrix15d& covariance);
-  void restart_from(const core::WindowState& x, bool count_reset);
+  // Position and yaw stay tight (the gauge); the other sigmas are the new start's uncertainty.
+  void restart_from(const core::WindowState& x, bool count_reset, double tilt_sigma_rad = 0.05,
+                    double velocity_sigma_mps = 0.5);
+  void restart_after_imu_break();
   bool diverged(const core::WindowState& x) const;
   void start_moving(const core::ImuMeasurement& m);
   void enter_dead_reckoning();
@@ -123,7 +136,7 @@ class VisualInertialEstimator final : public SampleSink {
   std::atomic<std::int64_t> init_time_ns_{-1};
   std::atomic<std::uint8_t> reset_count_{0};
   std::atomic<std::uint64_t> frames_seen_{0}, frames_used_{0}, frames_rejected_{0}, keyframes_{0}, resets_{0},
-      inertial_only_published_{0}, moving_starts_{0}, frames_frozen_{0};
+      inertial_only_published_{0}, moving_starts_{0}, frames_frozen_{0}, imu_saturated_{0}, imu_breaks_{0};
 };
 
 }  // namespace vio::firmware

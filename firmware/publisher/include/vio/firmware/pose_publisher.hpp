@@ -14,6 +14,7 @@
 
 #include "vio/core/camera/imu_noise.hpp"
 #include "vio/core/imu/imu_propagator.hpp"
+#include "vio/core/imu/imu_range.hpp"
 #include "vio/firmware/imu_observer.hpp"
 #include "vio/firmware/pose_can_encoder.hpp"
 #include "vio/firmware/state_snapshot.hpp"
@@ -46,8 +47,10 @@ class PosePublisher final : public ImuObserver {
   // bus may be null (no CAN output). wait_for_bus: retry a send the bus refuses with would_block
   // instead of counting it failed; only for a replay at maximum speed into a log, where nothing may
   // be lost and time does not matter (a live bus must never make the publisher wait).
+  // imu_range: samples at full scale are not propagated (the pose holds, and a tracking status is
+  // sent as inertial_only for that epoch); the estimator leaves them out the same way.
   PosePublisher(rt::LatestValue<StateSnapshot>& state, const core::ImuNoise& noise, hal::CanBus* bus,
-                const PoseCanConfig& can_config, bool wait_for_bus = false);
+                const PoseCanConfig& can_config, bool wait_for_bus = false, const core::ImuRange& imu_range = {});
   ~PosePublisher() override;
   PosePublisher(const PosePublisher&) = delete;
   PosePublisher& operator=(const PosePublisher&) = delete;
@@ -70,9 +73,14 @@ class PosePublisher final : public ImuObserver {
   bool wait_for_bus_;
   PoseCanEncoder encoder_;
   core::ImuPropagator propagator_;
+  core::ImuRange imu_range_;
   std::unique_ptr<Buffers> buffers_;
   std::uint64_t state_version_ = 0;
   bool have_state_ = false;
+  // A state newer than the sample being published waits here until the samples reach its time
+  // (the estimator dead-reckons at IMU times and, in a lossless replay, may run ahead).
+  StateSnapshot pending_{};
+  bool have_pending_ = false;
   EstimatorStatus status_ = EstimatorStatus::initialising;
   std::uint8_t reset_counter_ = 0;
   std::uint32_t tracked_features_ = 0;

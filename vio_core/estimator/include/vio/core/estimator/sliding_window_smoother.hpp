@@ -47,6 +47,7 @@ enum class FrameRejection {
   kNotInitialized,   // initialize() was not called yet
   kTimeNotIncreasing,
   kImuNotCovering,   // the IMU buffer does not reach from the last frame to this one
+  kImuGap,           // it does, across a hole longer than SmootherConfig::max_imu_gap_s
 };
 
 struct SmootherUpdate {
@@ -113,7 +114,7 @@ class SlidingWindowSmoother {
   };
   enum class Scope { kAll, kOldestFrame };
 
-  bool append_frame(int64_t t_ns);
+  FrameRejection append_frame(int64_t t_ns);
   void refresh_preintegrations(SmootherUpdate& u);
   void associate(const TrackedFrame& frame, SmootherUpdate& u);
   bool decide_keyframe(const TrackedFrame& frame) const;

@@ -19,6 +19,10 @@ struct SmootherConfig {
   // real IMU's noise; vibration and unmodelled effects make the effective noise larger (EuRoC's MAV:
   // about x7, measured on V1_02 in tests/vio_core/imu_preintegrator_real_data_test).
   double imu_noise_scale = 1.0;
+  // Longest spacing of consecutive IMU samples an interval may bridge. Across a longer hole the
+  // preintegration holds one sample for the whole hole (its error grows with the hole's square for
+  // position), so such a frame is refused (kImuGap) and the caller re-initialises after the hole.
+  double max_imu_gap_s = 0.1;
   // Not in this build: the smoother refuses true (std::invalid_argument) rather than ignoring it.
   bool estimate_time_offset = false;  // online camera-IMU time offset td (t_imu = t_cam + td)
   bool estimate_extrinsics = false;   // online refinement of T_i_c
