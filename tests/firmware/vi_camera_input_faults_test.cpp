@@ -1,6 +1,6 @@
 // Fault matrix, camera input and camera time (issue 7), beside vi_estimator_faults_test's black,
 // dark, frozen and 50 %-dropped frames: 10 % dropped frames, saturated frames, 2 s with no frames at
-// all, truncated and wrong-size image files, and a 20 ms camera-IMU time offset. vio-sim corridor
+// all, truncated and wrong-size image files, a 20 ms camera-IMU time offset and a wrong extrinsic. vio-sim corridor
 // recordings (cameras at 376x240) replayed through the pipeline with the visual-inertial estimator.
 // For each case: no hang, a pose for every IMU sample, status truthful (inertial_only while vision is
 // gone, never lost), tracking back within a stated time, no reset, the ATE within a stated bound, and
@@ -8,6 +8,7 @@
 #include <gtest/gtest.h>
 
 #include <fstream>
+#include <functional>
 #include <set>
 
 #include <opencv2/core.hpp>
@@ -38,10 +39,14 @@ tools::SimulationStats simulate_into(const fs::path& dir, const tools::Simulatio
   return sim.run(sink);
 }
 
-CameraCase replay_case(const fs::path& dir, const char* what) {
+// miscalibrate (optional) changes the camera calibration the estimator is given.
+CameraCase replay_case(const fs::path& dir, const char* what,
+                       const std::function<void(core::CameraCalibration&)>& miscalibrate = {}) {
   const core::ImuNoise noise = noise_of(dir);
   rt::LatestValue<StateSnapshot> state;
-  VisualInertialEstimator vi(fault_vi_config(), noise, cam0_of(dir), state);
+  core::CameraCalibration cam0 = cam0_of(dir);
+  if (miscalibrate) miscalibrate(cam0);
+  VisualInertialEstimator vi(fault_vi_config(), noise, cam0, state);
   CameraCase out;
   out.f = replay_faulty(dir, vi, state, noise);
   out.counters = vi.counters();
@@ -104,6 +109,35 @@ TEST(VisualInertialCameraInputFaults, SaturatedFramesForOneSecond) {
                   format("tracking poses in 5.3-6 s: %zu of %zu; tracking after %.2f s; ", tracking_during, during.size(),
                          back) +
                       vi_measured(c.f, c.counters.resets));
+}
+
+// A wrong camera-IMU extrinsic (issue 7 lists it as a way to provoke divergence): T_i_c rotated by
+// 10 degrees about an oblique axis, and T_i_c given inverted (T_c_i, a common integration slip).
+// Measured on this corridor: neither diverges (the forward flow of a corridor is weakly sensitive to
+// the camera's rotation about its optical axis, and the smoother absorbs the rest into a larger
+// reprojection error); accuracy degrades. What is asserted is what holds: no divergence, no reset,
+// never lost, the ATE within a bound twice to four times that of the right calibration.
+TEST(VisualInertialCameraInputFaults, WrongExtrinsicDegradesButDoesNotDiverge) {
+  const fs::path dir = case_dir("vio_fw_vi_extrinsic");
+  (void)simulate_into(dir, fault_sim_config("", 12.0));
+  const CameraCase right = replay_case(dir, "T_i_c right");
+  const CameraCase rotated = replay_case(dir, "T_i_c rotated 10 deg", [](core::CameraCalibration& cam) {
+    const Eigen::Vector3d axis = Eigen::Vector3d(0.3, 1.0, 0.2).normalized();
+    cam.T_i_c.linear() = cam.T_i_c.linear() * Eigen::AngleAxisd(10.0 * M_PI / 180.0, axis).toRotationMatrix();
+  });
+  const CameraCase inverted =
+      replay_case(dir, "T_i_c inverted", [](core::CameraCalibration& cam) { cam.T_i_c = cam.T_i_c.inverse(); });
+  fs::remove_all(dir);
+  expect_common(right, 0.1);
+  expect_common(rotated, 0.3);
+  expect_common(inverted, 0.3);
+  EXPECT_GT(rotated.f.r.ate_rmse_m, right.f.r.ate_rmse_m) << "a wrong extrinsic cannot help";
+  fault_table_row("calibration: T_i_c rotated 10 deg / given inverted (T_c_i)",
+                  "no divergence: never lost, no reset, pose per sample; ATE < 0.3 m (right calibration < 0.1 m)",
+                  format("ATE rmse %.3f m rotated, %.3f m inverted, %.3f m right; resets %llu / %llu", rotated.f.r.ate_rmse_m,
+                         inverted.f.r.ate_rmse_m, right.f.r.ate_rmse_m,
+                         static_cast<unsigned long long>(rotated.counters.resets),
+                         static_cast<unsigned long long>(inverted.counters.resets)));
 }
 
 TEST(VisualInertialCameraInputFaults, TwoSecondsWithoutFrames) {
