@@ -174,6 +174,28 @@ TEST(VisualInertialImuFaults, SaturatedReadings) {
                       vi_measured(c.f, c.counters.resets));
 }
 
+TEST(VisualInertialImuFaults, StuckGyroAxis) {
+  // The gyro's z axis repeats one reading for 3 s (a stuck channel; its value is plausible, so
+  // nothing can flag it sample by sample). On this corridor the yaw rate is small and vision
+  // constrains the rotation: measured ATE 0.039 m, as in the clean-IMU cases. Asserted: no reset,
+  // never lost, tracking through it, the ATE within the clean cases' bound.
+  const ImuCase c = run_imu_case("vio_fw_vi_imu_stuck", "imu_stuck=5-8");
+  const ReplayResult& r = c.f.r;
+  expect_common(c, 0.3);
+  EXPECT_EQ(c.counters.resets, 0U);
+  EXPECT_LT(max_pose_gap_s(r), 0.0051);
+  const double step = max_position_step_m(r);
+  EXPECT_LT(step, 0.3) << "the output frame jumps";
+  const std::vector<EstimatorStatus> during = statuses_in(r, 5.0, 8.0);
+  const double tracking_during = during.empty() ? 0.0 : static_cast<double>(count_status(during, EstimatorStatus::tracking)) /
+                                                            static_cast<double>(during.size());
+  EXPECT_GT(tracking_during, 0.7);
+  fault_table_row("IMU gyro z axis stuck 3 s (imu_stuck=5-8)",
+                  "no reset; never lost; tracking > 70 % during it; position step < 0.3 m; ATE < 0.3 m",
+                  format("tracking %.0f %% of the poses during it; max step %.3f m; ", 100 * tracking_during, step) +
+                      vi_measured(c.f, c.counters.resets));
+}
+
 TEST(VisualInertialImuFaults, DuplicatedOutOfOrderAndJumpingStamps) {
   drivers::EurocDatasetOptions skip;
   skip.csv.on_bad_timestamp = drivers::EurocBadTimestamp::skip;

@@ -127,7 +127,8 @@ double mean_of(const cv::Mat& m) { return cv::mean(m)[0]; }
 
 TEST(SimFaults, BlackDarkSaturateFreezeAndImuFaults) {
   SimulationConfig config = small_config(6.0, 4);
-  config.faults = parse_fault_spec("black=1-1.5,dark=2-2.5,saturate=3-3.2,freeze=4-4.5,imu_gap=1-1.1,imu_saturate=5-5.05");
+  config.faults = parse_fault_spec(
+      "black=1-1.5,dark=2-2.5,saturate=3-3.2,freeze=4-4.5,imu_gap=1-1.1,imu_saturate=5-5.05,imu_stuck=2-3");
   Simulator sim(config);
   MemoryDatasetSink sink;
   sim.run(sink);
@@ -166,9 +167,19 @@ TEST(SimFaults, BlackDarkSaturateFreezeAndImuFaults) {
   // Consecutive normal frames differ (the camera moves and noise is fresh), so the freeze check means something.
   EXPECT_NE(cv::countNonZero(sink.frames[60].image != sink.frames[61].image), 0);
 
-  std::size_t gap_rows = 0, sat_rows = 0;
+  std::size_t gap_rows = 0, sat_rows = 0, stuck_rows = 0;
+  double stuck_z = 0.0, live_before = 0.0, prev_x = 0.0;
+  bool gyro_x_moves = false;
   for (const auto& r : sink.imu_rows) {
     const double t = rel(r.t_ns);
+    if (t < 2.0) live_before = r.gyro_rps[2];
+    if (t >= 2.0 && t <= 3.0) {
+      if (stuck_rows == 0) stuck_z = r.gyro_rps[2];
+      EXPECT_EQ(r.gyro_rps[2], stuck_z) << "stuck axis changed at " << t;
+      if (stuck_rows > 0 && r.gyro_rps[0] != prev_x) gyro_x_moves = true;
+      prev_x = r.gyro_rps[0];
+      ++stuck_rows;
+    }
     if (t >= 1.0 && t <= 1.1) ++gap_rows;
     if (t >= 5.0 && t <= 5.05) {
       ++sat_rows;
@@ -184,6 +195,9 @@ TEST(SimFaults, BlackDarkSaturateFreezeAndImuFaults) {
   EXPECT_EQ(gap_rows, 0u);
   EXPECT_GE(gt_in_gap, 20u);
   EXPECT_GE(sat_rows, 10u);
+  EXPECT_GE(stuck_rows, 200u);
+  EXPECT_EQ(stuck_z, live_before) << "the stuck axis holds the reading from just before the range";
+  EXPECT_TRUE(gyro_x_moves) << "only the z axis is stuck";
   EXPECT_EQ(sink.gt_rows.size(), sink.imu_rows.size() + gt_in_gap) << "ground truth stays complete through the gap";
 }
 

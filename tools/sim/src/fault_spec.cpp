@@ -9,7 +9,7 @@
 namespace vio::tools {
 namespace {
 
-constexpr std::string_view kKeys = "drop, dark, black, saturate, freeze, imu_gap, jitter_ms, dup_ts, ooo_ts, jump_ts, imu_saturate, cam_gap, cam_time_offset_ms";
+constexpr std::string_view kKeys = "drop, dark, black, saturate, freeze, imu_gap, jitter_ms, dup_ts, ooo_ts, jump_ts, imu_saturate, imu_stuck, cam_gap, cam_time_offset_ms";
 
 [[noreturn]] void fail(std::string_view item, const std::string& problem, std::string_view expected) {
   throw std::invalid_argument("--faults: '" + std::string(item) + "': " + problem + "; expected " + std::string(expected));
@@ -44,7 +44,7 @@ TimeRange parse_range(std::string_view item, std::string_view value) {
 
 bool FaultSpec::empty() const {
   return drop == 0.0 && dark.empty() && black.empty() && saturate.empty() && freeze.empty() && imu_gap.empty() &&
-         imu_saturate.empty() && cam_gap.empty() && jitter_ms == 0.0 && cam_time_offset_ms == 0.0 && !has_timestamp_faults();
+         imu_saturate.empty() && imu_stuck.empty() && cam_gap.empty() && jitter_ms == 0.0 && cam_time_offset_ms == 0.0 && !has_timestamp_faults();
 }
 
 bool in_any(const std::vector<TimeRange>& ranges, double t_s) {
@@ -97,6 +97,8 @@ FaultSpec parse_fault_spec(std::string_view spec) {
       f.imu_gap.push_back(parse_range(item, value));
     } else if (key == "imu_saturate") {
       f.imu_saturate.push_back(parse_range(item, value));
+    } else if (key == "imu_stuck") {
+      f.imu_stuck.push_back(parse_range(item, value));
     } else {
       fail(item, "unknown key '" + std::string(key) + "'", "one of " + std::string(kKeys));
     }

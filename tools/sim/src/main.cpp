@@ -19,7 +19,7 @@ constexpr std::string_view kUsage =
     "  --duration    seconds to simulate (default: the whole file, 60 s for a profile)\n"
     "  --downscale   cameras at 1/N of their resolution, the same lens (e.g. 4: 188x120 for EuRoC)\n"
     "  --faults      e.g. drop=0.1,dark=30-35,black=12-12.5,saturate=40-41,freeze=50-52,\n"
-    "                imu_gap=20-20.1,jitter_ms=2,dup_ts=0.01,ooo_ts=0.01,jump_ts=0.001,imu_saturate=60-60.2,\n"
+    "                imu_gap=20-20.1,jitter_ms=2,dup_ts=0.01,ooo_ts=0.01,jump_ts=0.001,imu_saturate=60-60.2,imu_stuck=70-75,\n"
     "                cam_gap=25-27,cam_time_offset_ms=20\n";
 
 struct UsageError : std::runtime_error {

@@ -154,6 +154,7 @@ SimulationStats Simulator::run(DatasetSink& sink) {
   int clean_rows_before = 0;  // rows written with their true stamp since the last timestamp fault
   std::optional<drivers::EurocImuRow> held;  // ooo_ts: written after the next row
   std::size_t imu_index = 0;
+  double stuck_gyro_z_rps = 0.0;  // imu_stuck: the last live gyro z reading
   for (int64_t t = t_begin_ns_; t <= t_end_ns_; t += imu_period_ns_, ++imu_index) {
     const BodyState s = spline_->evaluate(t);
     drivers::EurocGroundTruthRow gt;
@@ -174,6 +175,11 @@ SimulationStats Simulator::run(DatasetSink& sink) {
     const bool jump = stamp_rng.uniform() < faults.jump_ts;
     const double ts = rel_s(t);
     if (in_any(faults.imu_gap, ts)) continue;
+    if (in_any(faults.imu_stuck, ts)) {
+      r.gyro_rps.z() = stuck_gyro_z_rps;  // the reading before the range began, held
+    } else {
+      stuck_gyro_z_rps = r.gyro_rps.z();
+    }
     if (in_any(faults.imu_saturate, ts)) {
       const double sign = (imu_index % 2 == 0) ? 1.0 : -1.0;
       r.gyro_rps = Eigen::Vector3d::Constant(sign * kGyroFullScaleRps);

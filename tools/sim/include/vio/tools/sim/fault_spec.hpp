@@ -25,6 +25,8 @@
 //                   rejects it unless opened with EurocBadTimestamp::skip.
 //   imu_saturate=A-B  IMU readings in [A, B] hit full scale (a shock): gyro +-kGyroFullScaleRps,
 //                   accel +-kAccelFullScaleMps2, sign alternating per sample
+//   imu_stuck=A-B   the gyro's z axis in [A, B] repeats the reading it had just before A (a stuck
+//                   axis: a failing MEMS channel or a stale register); the other axes stay live
 // All random choices use the seed, so the same seed and spec give the same faults.
 #include <cstdint>
 #include <string>
@@ -47,7 +49,7 @@ inline constexpr int64_t kTimestampJumpNs = 250'000'000;
 
 struct FaultSpec {
   double drop = 0.0;
-  std::vector<TimeRange> dark, black, saturate, freeze, imu_gap, imu_saturate, cam_gap;
+  std::vector<TimeRange> dark, black, saturate, freeze, imu_gap, imu_saturate, imu_stuck, cam_gap;
   double jitter_ms = 0.0;
   double cam_time_offset_ms = 0.0;
   double dup_ts = 0.0;
