@@ -393,7 +393,6 @@ void add_thread(std::vector<Field>& t, const std::string& name, ThreadPlacement 
                       [member](FirmwareConfig& c) -> int& { return (c.threads.*member).priority; }));
 }
 
-constexpr double kInf = std::numeric_limits<double>::infinity();
 
 // Every key, in the order to_yaml prints them (siblings together).
 std::vector<Field> make_table() {
