@@ -99,6 +99,7 @@ vio_add_test(board_config_test LABELS unit SOURCES board_config_test.cpp LIBS vi
 vio_add_test(sd_notify_test LABELS unit SOURCES sd_notify_test.cpp LIBS vio::firmware_health)
 # The vio-firmware process: signals, systemd notifications on a socket of the test, exit codes.
 vio_add_test(firmware_process_test LABELS unit SOURCES firmware_process_test.cpp TIMEOUT 120)
+target_include_directories(firmware_process_test PRIVATE ${PROJECT_SOURCE_DIR}/tests/support)
 add_dependencies(firmware_process_test vio-firmware)
 target_compile_definitions(firmware_process_test PRIVATE VIO_FIRMWARE_BIN="$<TARGET_FILE:vio-firmware>"
   VIO_SOURCE_DIR="${PROJECT_SOURCE_DIR}" VIO_SHARED_DATA_DIR="${PROJECT_SOURCE_DIR}/../shared/data"
@@ -151,6 +152,7 @@ set_tests_properties(valgrind_memcheck_replay PROPERTIES LABELS "bench;valgrind"
 # compared exactly, and the recording replayed by vio-firmware.
 vio_add_test(sensor_recorder_test LABELS unit SOURCES sensor_recorder_test.cpp
   LIBS vio::firmware_app vio::firmware_pipeline vio::drivers_fake vio::drivers_replay vio::rt_alloc_guard TIMEOUT 180)
+target_include_directories(sensor_recorder_test PRIVATE ${PROJECT_SOURCE_DIR}/tests/support)
 add_dependencies(sensor_recorder_test vio-firmware)
 target_compile_definitions(sensor_recorder_test PRIVATE VIO_FIRMWARE_BIN="$<TARGET_FILE:vio-firmware>"
   $<$<BOOL:${CMAKE_CROSSCOMPILING}>:VIO_CROSSCOMPILING=1>)

@@ -3,43 +3,31 @@
 // statistics on SIGUSR1 while running, and on SIGTERM/SIGINT stops, flushes and exits 0 with
 // STOPPING=1. Invalid configurations exit 6 before the dataset is opened; the configuration's CAN
 // settings reach the CAN log.
-#include <fcntl.h>
 #include <gtest/gtest.h>
-#include <poll.h>
 #include <signal.h>
-#include <spawn.h>
-#include <sys/socket.h>
-#include <sys/un.h>
-#include <sys/wait.h>
 #include <unistd.h>
 
 #include <chrono>
 #include <cstddef>
-#include <cstring>
 #include <filesystem>
 #include <fstream>
-#include <regex>
-#include <sstream>
 #include <string>
 #include <thread>
 #include <vector>
 
-extern char** environ;
+#include "child_process.hpp"
 
 namespace fs = std::filesystem;
 
 namespace {
 
+using vio::test::json_number;
+using vio::test::read_file;
+using vio::test::wait_exit;
+
 const fs::path kBinary = VIO_FIRMWARE_BIN;
 const fs::path kSourceDir = VIO_SOURCE_DIR;
 const fs::path kDataset = fs::path(VIO_SHARED_DATA_DIR) / "euroc_micro_v101";
-
-std::string read(const fs::path& p) {
-  std::ifstream in(p);
-  std::stringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
 
 std::size_t count_lines(const fs::path& p) {
   std::ifstream in(p);
@@ -48,120 +36,12 @@ std::size_t count_lines(const fs::path& p) {
   return n;
 }
 
-// The value of "key": <number> in a stats JSON, or -1.
-double json_number(const std::string& json, const std::string& key) {
-  std::smatch m;
-  if (!std::regex_search(json, m, std::regex("\"" + key + "\": ([0-9.eE+-]+)"))) return -1.0;
-  return std::stod(m[1].str());
-}
-
-class ScratchDir {
- public:
-  ScratchDir() {
-    char tmpl[] = "/tmp/vio_process_test_XXXXXX";
-    const char* made = mkdtemp(tmpl);
-    dir_ = made != nullptr ? made : "/tmp";
-  }
-  ~ScratchDir() {
-    std::error_code ec;
-    fs::remove_all(dir_, ec);
-  }
-  ScratchDir(const ScratchDir&) = delete;
-  ScratchDir& operator=(const ScratchDir&) = delete;
-  fs::path operator/(const std::string& name) const { return dir_ / name; }
-
- private:
-  fs::path dir_;
-};
-
-// An abstract datagram socket in the role of systemd's notify socket.
-class NotifySocket {
- public:
-  NotifySocket() : name_("@vio/process_test/" + std::to_string(::getpid())) {
-    fd_ = ::socket(AF_UNIX, SOCK_DGRAM | SOCK_CLOEXEC, 0);
-    sockaddr_un addr{};
-    addr.sun_family = AF_UNIX;
-    std::memcpy(addr.sun_path, name_.data(), name_.size());
-    addr.sun_path[0] = '\0';
-    const auto len = static_cast<socklen_t>(offsetof(sockaddr_un, sun_path) + name_.size());
-    bound_ = ::bind(fd_, reinterpret_cast<const sockaddr*>(&addr), len) == 0;
-  }
-  ~NotifySocket() { ::close(fd_); }
-  NotifySocket(const NotifySocket&) = delete;
-  NotifySocket& operator=(const NotifySocket&) = delete;
-  const std::string& name() const { return name_; }
-  bool bound() const { return bound_; }
-  // Every message already queued (waits up to timeout_ms for the first), appended to `log`.
-  void drain(std::vector<std::string>& log, int timeout_ms) {
-    for (int wait = timeout_ms;; wait = 0) {
-      pollfd p{fd_, POLLIN, 0};
-      if (::poll(&p, 1, wait) != 1) return;
-      char buf[4096];
-      const ssize_t n = ::recv(fd_, buf, sizeof buf, 0);
-      if (n > 0) log.emplace_back(buf, static_cast<std::size_t>(n));
-    }
-  }
-  // Messages until one contains `what` (returned) or timeout_ms passed ("" then); all of them are
-  // appended to `log`.
-  std::string wait_for(const std::string& what, int timeout_ms, std::vector<std::string>& log) {
-    const auto end = std::chrono::steady_clock::now() + std::chrono::milliseconds(timeout_ms);
-    while (std::chrono::steady_clock::now() < end) {
-      pollfd p{fd_, POLLIN, 0};
-      const auto left = std::chrono::duration_cast<std::chrono::milliseconds>(end - std::chrono::steady_clock::now());
-      if (::poll(&p, 1, static_cast<int>(std::max<long long>(1, left.count()))) != 1) continue;
-      char buf[4096];
-      const ssize_t n = ::recv(fd_, buf, sizeof buf, 0);
-      if (n <= 0) continue;
-      log.emplace_back(buf, static_cast<std::size_t>(n));
-      if (log.back().find(what) != std::string::npos) return log.back();
-    }
-    return "";
-  }
-
- private:
-  std::string name_;
-  int fd_ = -1;
-  bool bound_ = false;
-};
-
-// Starts vio-firmware with args and extra environment; stderr goes to err_file.
+// vio-firmware with args and extra environment: stdout to /dev/null, stderr to err_file.
 pid_t spawn(const std::vector<std::string>& args, const std::vector<std::string>& extra_env, const fs::path& err_file) {
-  std::vector<std::string> argv_s{kBinary.string()};
-  argv_s.insert(argv_s.end(), args.begin(), args.end());
-  std::vector<char*> argv;
-  for (auto& a : argv_s) argv.push_back(a.data());
-  argv.push_back(nullptr);
-  std::vector<std::string> env_s(extra_env);
-  for (char** e = environ; *e != nullptr; ++e) {
-    const std::string kv = *e;
-    if (kv.rfind("NOTIFY_SOCKET=", 0) == 0 || kv.rfind("WATCHDOG_", 0) == 0) continue;
-    env_s.push_back(kv);
-  }
-  std::vector<char*> envp;
-  for (auto& e : env_s) envp.push_back(e.data());
-  envp.push_back(nullptr);
-  posix_spawn_file_actions_t fa;
-  posix_spawn_file_actions_init(&fa);
-  posix_spawn_file_actions_addopen(&fa, 1, "/dev/null", O_WRONLY, 0);
-  posix_spawn_file_actions_addopen(&fa, 2, err_file.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-  pid_t pid = -1;
-  const int rc = posix_spawn(&pid, argv[0], &fa, nullptr, argv.data(), envp.data());
-  posix_spawn_file_actions_destroy(&fa);
-  return rc == 0 ? pid : -1;
-}
-
-// Exit status after waiting up to timeout_ms; -1 if it did not exit (it is then killed), -2 if it
-// died by a signal.
-int wait_exit(pid_t pid, int timeout_ms) {
-  const auto end = std::chrono::steady_clock::now() + std::chrono::milliseconds(timeout_ms);
-  int status = 0;
-  while (std::chrono::steady_clock::now() < end) {
-    if (::waitpid(pid, &status, WNOHANG) == pid) return WIFEXITED(status) ? WEXITSTATUS(status) : -2;
-    std::this_thread::sleep_for(std::chrono::milliseconds(10));
-  }
-  ::kill(pid, SIGKILL);
-  ::waitpid(pid, &status, 0);
-  return -1;
+  vio::test::SpawnOptions o;
+  o.extra_env = extra_env;
+  o.stderr_file = err_file;
+  return vio::test::spawn(kBinary, args, o);
 }
 
 int run_to_end(const std::vector<std::string>& args, const fs::path& err_file) {
@@ -187,8 +67,8 @@ bool skip_reason(std::string& why) {
 TEST(FirmwareProcess, SystemdNotifyUsr1StatsAndSigtermStop) {
   std::string why;
   if (skip_reason(why)) GTEST_SKIP() << why;
-  ScratchDir dir;
-  NotifySocket systemd;
+  vio::test::ScratchDir dir("vio_process_test");
+  vio::test::NotifySocket systemd("process_test");
   ASSERT_TRUE(systemd.bound());
   const fs::path stats = dir / "stats.json";
   const fs::path tum = dir / "traj.tum";
@@ -200,7 +80,7 @@ TEST(FirmwareProcess, SystemdNotifyUsr1StatsAndSigtermStop) {
   ASSERT_GT(pid, 0);
   std::vector<std::string> log;
   const std::string ready = systemd.wait_for("READY=1", 10'000, log);
-  ASSERT_NE(ready, "") << "no READY=1; stderr: " << read(dir / "stderr.txt");
+  ASSERT_NE(ready, "") << "no READY=1; stderr: " << read_file(dir / "stderr.txt");
   EXPECT_NE(ready.find("STATUS=replaying"), std::string::npos) << ready;
 
   // Watchdog pings while the threads run (3 in 1.7 s).
@@ -217,7 +97,7 @@ TEST(FirmwareProcess, SystemdNotifyUsr1StatsAndSigtermStop) {
   ASSERT_EQ(::kill(pid, SIGUSR1), 0);
   for (int k = 0; k < 200 && !fs::exists(stats); ++k) std::this_thread::sleep_for(std::chrono::milliseconds(10));
   ASSERT_TRUE(fs::exists(stats)) << "no statistics after SIGUSR1";
-  const std::string live = read(stats);
+  const std::string live = read_file(stats);
   const double imu_live = json_number(live, "imu_in");
   EXPECT_GT(imu_live, 100.0) << live;  // > 0.5 s of 200 Hz
   EXPECT_NE(live.find("\"latency_imu_to_can_us\""), std::string::npos);
@@ -226,9 +106,9 @@ TEST(FirmwareProcess, SystemdNotifyUsr1StatsAndSigtermStop) {
   // SIGTERM: clean stop, flush, exit 0, STOPPING=1, final statistics.
   std::this_thread::sleep_for(std::chrono::milliseconds(300));
   ASSERT_EQ(::kill(pid, SIGTERM), 0);
-  EXPECT_EQ(wait_exit(pid, 10'000), 0) << read(dir / "stderr.txt");
+  EXPECT_EQ(wait_exit(pid, 10'000), 0) << read_file(dir / "stderr.txt");
   EXPECT_NE(systemd.wait_for("STOPPING=1", 1000, log), "");
-  const std::string final_stats = read(stats);
+  const std::string final_stats = read_file(stats);
   const double imu_final = json_number(final_stats, "imu_in");
   EXPECT_GT(imu_final, imu_live);
   EXPECT_LT(imu_final, 29120.0);  // stopped early, not at the end of the dataset
@@ -245,8 +125,8 @@ TEST(FirmwareProcess, SystemdNotifyUsr1StatsAndSigtermStop) {
 TEST(FirmwareProcess, SigintStopsCleanly) {
   std::string why;
   if (skip_reason(why)) GTEST_SKIP() << why;
-  ScratchDir dir;
-  NotifySocket systemd;
+  vio::test::ScratchDir dir("vio_process_test");
+  vio::test::NotifySocket systemd("process_test");
   const pid_t pid = spawn({"--replay", kDataset.string(), "--speed", "1", "--stats-out", (dir / "s.json").string(), "--quiet"},
                           {"NOTIFY_SOCKET=" + systemd.name()}, dir / "stderr.txt");
   ASSERT_GT(pid, 0);
@@ -254,26 +134,26 @@ TEST(FirmwareProcess, SigintStopsCleanly) {
   ASSERT_NE(systemd.wait_for("READY=1", 10'000, log), "");
   std::this_thread::sleep_for(std::chrono::milliseconds(300));
   ASSERT_EQ(::kill(pid, SIGINT), 0);
-  EXPECT_EQ(wait_exit(pid, 10'000), 0) << read(dir / "stderr.txt");
-  EXPECT_GT(json_number(read(dir / "s.json"), "imu_in"), 0.0);
+  EXPECT_EQ(wait_exit(pid, 10'000), 0) << read_file(dir / "stderr.txt");
+  EXPECT_GT(json_number(read_file(dir / "s.json"), "imu_in"), 0.0);
 }
 
 TEST(FirmwareProcess, InvalidConfigExitsSixBeforeOpeningTheDataset) {
 #ifdef VIO_CROSSCOMPILING
   GTEST_SKIP() << "cross build";
 #endif
-  ScratchDir dir;
+  vio::test::ScratchDir dir("vio_process_test");
   std::ofstream(dir / "bad.yaml") << "sensors: {camera: {driver: replay}, imu: {driver: replay}}\nthreads:\n  imu: {priority: 120}\n";
   // The dataset does not exist: a config checked after opening it would exit 3.
   EXPECT_EQ(run_to_end({"--config", (dir / "bad.yaml").string(), "--replay", (dir / "no-such-dataset").string()}, dir / "err.txt"), 6);
-  const std::string err = read(dir / "err.txt");
+  const std::string err = read_file(dir / "err.txt");
   EXPECT_NE(err.find("'threads.imu.priority': expected a whole number in [0, 99], got 120"), std::string::npos) << err;
   EXPECT_EQ(err.find("no-such-dataset"), std::string::npos) << err;
 
   EXPECT_EQ(run_to_end({"--check-config", (dir / "bad.yaml").string()}, dir / "err2.txt"), 6);
   EXPECT_EQ(run_to_end({"--check-config", (kSourceDir / "firmware/config/boards/replay-euroc.yaml").string()}, dir / "err3.txt"), 0);
   EXPECT_EQ(run_to_end({"--check-config", (dir / "missing.yaml").string()}, dir / "err4.txt"), 6);
-  EXPECT_NE(read(dir / "err4.txt").find("missing.yaml: cannot read file"), std::string::npos);
+  EXPECT_NE(read_file(dir / "err4.txt").find("missing.yaml: cannot read file"), std::string::npos);
   // The default live IMU (icm42688 on /dev/spidev0.0) is absent on a build machine: a valid live
   // configuration fails at the driver, naming the device (exit 4); a replay driver without --replay
   // is a usage error (2). The live drivers themselves run in the qemu guest (tests/hil/*_hil_test).
@@ -282,8 +162,8 @@ TEST(FirmwareProcess, InvalidConfigExitsSixBeforeOpeningTheDataset) {
                                   ", imu: " + (kSourceDir / "tests/firmware/data/kalibr_imu_flat.yaml").string() + "}\n";
   std::ofstream(dir / "live.yaml") << calibration;
   EXPECT_EQ(run_to_end({"--config", (dir / "live.yaml").string()}, dir / "err5.txt"), 4);
-  EXPECT_NE(read(dir / "err5.txt").find("IMU did not start: spidev /dev/spidev0.0"), std::string::npos)
-      << read(dir / "err5.txt");
+  EXPECT_NE(read_file(dir / "err5.txt").find("IMU did not start: spidev /dev/spidev0.0"), std::string::npos)
+      << read_file(dir / "err5.txt");
   std::ofstream(dir / "half.yaml") << "sensors: {imu: {driver: replay}}\n" << calibration;
   EXPECT_EQ(run_to_end({"--config", (dir / "half.yaml").string()}, dir / "err6.txt"), 2);
 }
@@ -291,7 +171,7 @@ TEST(FirmwareProcess, InvalidConfigExitsSixBeforeOpeningTheDataset) {
 TEST(FirmwareProcess, ConfigurationReachesThePipelineAndCan) {
   std::string why;
   if (skip_reason(why)) GTEST_SKIP() << why;
-  ScratchDir dir;
+  vio::test::ScratchDir dir("vio_process_test");
   // Base 0x400, pose group at 100 Hz (every 2nd IMU sample), no twist frames, interface name canX.
   std::ofstream(dir / "cfg.yaml") << "sensors: {camera: {driver: replay}, imu: {driver: replay}}\n"
                                      "can: {interface: canX, base_id: 0x400, pose_rate_hz: 100, twist_rate_hz: 0}\n"
@@ -301,7 +181,7 @@ TEST(FirmwareProcess, ConfigurationReachesThePipelineAndCan) {
                         can.string(), "--stats-out", (dir / "s.json").string(), "--quiet"},
                        dir / "err.txt"),
             0)
-      << read(dir / "err.txt");
+      << read_file(dir / "err.txt");
   std::ifstream in(can);
   std::size_t state = 0, position_x = 0, other = 0;
   for (std::string line; std::getline(in, line);) {
@@ -309,7 +189,7 @@ TEST(FirmwareProcess, ConfigurationReachesThePipelineAndCan) {
     else if (line.find(" canX 401#") != std::string::npos) ++position_x;
     else ++other;
   }
-  const double epochs = json_number(read(dir / "s.json"), "imu_in");
+  const double epochs = json_number(read_file(dir / "s.json"), "imu_in");
   ASSERT_GT(epochs, 1000.0);
   EXPECT_NEAR(static_cast<double>(state), epochs / 2.0, 1.0);
   EXPECT_EQ(state, position_x);

@@ -14,13 +14,11 @@
 #include <cstdlib>
 #include <cstring>
 #include <filesystem>
-#include <fstream>
 #include <optional>
-#include <regex>
-#include <sstream>
 #include <string>
 #include <vector>
 
+#include "child_process.hpp"
 #include "recording_layout.hpp"
 #include "replay_calibration.hpp"
 #include "vio/drivers/fake_camera.hpp"
@@ -50,24 +48,9 @@ class NullSink final : public vio::firmware::SampleSink {
   void on_frame(const vio::hal::Frame&) noexcept override {}
 };
 
-class ScratchDir {
- public:
-  ScratchDir() {
-    char tmpl[] = "/tmp/vio_recorder_test_XXXXXX";
-    const char* made = mkdtemp(tmpl);
-    dir_ = made != nullptr ? made : "/tmp";
-  }
-  ~ScratchDir() {
-    std::error_code ec;
-    fs::remove_all(dir_, ec);
-  }
-  ScratchDir(const ScratchDir&) = delete;
-  ScratchDir& operator=(const ScratchDir&) = delete;
-  const fs::path& path() const { return dir_; }
-
- private:
-  fs::path dir_;
-};
+using vio::test::json_number;
+using vio::test::read_file;
+using vio::test::ScratchDir;
 
 thread_local std::optional<vio::rt::alloc_guard::ScopedRtSection> t_section;
 void mark_rt_section(bool entering) {
@@ -179,7 +162,7 @@ Recorded record(const fs::path& dir) {
 
 TEST(SensorRecorder, RecordingFromTheFakesReadsBackExactly) {
   ASSERT_TRUE(vio::rt::alloc_guard::replacement_active());
-  ScratchDir scratch;
+  ScratchDir scratch("vio_recorder_test");
   const fs::path dir = scratch.path() / "rec";
   const Recorded r = record(dir);
   std::printf("pipeline: %llu IMU in, %llu frames in (%llu dropped); recorder: %llu IMU, %llu frames\n",
@@ -257,26 +240,13 @@ TEST(SensorRecorder, RecordingFromTheFakesReadsBackExactly) {
   }
 }
 
-std::string read_file(const fs::path& p) {
-  std::ifstream in(p);
-  std::stringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
-
-double json_number(const std::string& json, const std::string& key) {
-  std::smatch m;
-  if (!std::regex_search(json, m, std::regex("\"" + key + "\": ([0-9.eE+-]+)"))) return -1.0;
-  return std::stod(m[1].str());
-}
-
 // The recording replays: vio-firmware --replay on it (no --config: calibration from its sensor.yaml)
 // feeds every recorded sample and frame through the pipeline.
 TEST(SensorRecorder, RecordingReplaysInVioFirmware) {
 #ifdef VIO_CROSSCOMPILING
   GTEST_SKIP() << "cross build: the firmware binary is for the target";
 #endif
-  ScratchDir scratch;
+  ScratchDir scratch("vio_recorder_test");
   const fs::path dir = scratch.path() / "rec";
   const Recorded r = record(dir);
   ASSERT_EQ(r.recorder.imu_recorded, 400U);
@@ -309,7 +279,7 @@ vio::hal::Frame frame_of(const std::vector<std::uint8_t>& pixels, std::int64_t t
 // counted lost (the caller never waits); wrong sizes and non-increasing stamps are counted too, and
 // what was recorded is intact.
 TEST(SensorRecorder, WhatCannotBeRecordedIsCountedNotWaitedFor) {
-  ScratchDir scratch;
+  ScratchDir scratch("vio_recorder_test");
   const fs::path dir = scratch.path() / "rec";
   std::vector<std::uint8_t> pixels(kWidth * kHeight);
   for (std::size_t k = 0; k < pixels.size(); ++k) pixels[k] = static_cast<std::uint8_t>(k * 7U);

@@ -12,10 +12,6 @@
 // SCHED_OTHER here (an emulated estimator at SCHED_FIFO would starve the test's own IMU emitter).
 #include <gtest/gtest.h>
 #include <signal.h>
-#include <spawn.h>
-#include <sys/socket.h>
-#include <sys/un.h>
-#include <sys/wait.h>
 #include <unistd.h>
 
 #include <cstddef>
@@ -23,17 +19,15 @@
 #include <filesystem>
 #include <fstream>
 #include <regex>
-#include <sstream>
 #include <string>
 #include <vector>
 
 #include <opencv2/core.hpp>
 
+#include "child_process.hpp"
 #include "vio/drivers/replay/euroc_dataset.hpp"
 #include "vio/rt/clock.hpp"
 #include "virtual_hid_imu.hpp"
-
-extern char** environ;
 
 namespace vio::drivers {
 namespace {
@@ -45,18 +39,9 @@ constexpr const char* kFirmware = "/usr/bin/vio-firmware";
 constexpr const char* kCandump = "/usr/bin/candump";
 constexpr const char* kVideo = "/dev/video0";
 
-std::string read_file(const fs::path& p) {
-  std::ifstream in(p);
-  std::stringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
-
-double json_number(const std::string& json, const std::string& key) {
-  std::smatch m;
-  if (!std::regex_search(json, m, std::regex("\"" + key + "\": ([0-9.eE+-]+)"))) return -1.0;
-  return std::stod(m[1].str());
-}
+using vio::test::json_number;
+using vio::test::read_file;
+using vio::test::wait_exit;
 
 // The board configuration of the guest: vivid, the virtual IMU (by VID:PID:serial), vcan0, and a
 // calibration of the 320x180 image inline.
@@ -91,77 +76,12 @@ std::string live_config() {
       "can: {enabled: true, interface: vcan0, base_id: 0x300, pose_rate_hz: 200, twist_rate_hz: 50}\n");
 }
 
-// systemd's notify socket, played by this test (abstract name).
-class NotifySocket {
- public:
-  NotifySocket() : name_("@vio/live_hil/" + std::to_string(::getpid())) {
-    fd_ = ::socket(AF_UNIX, SOCK_DGRAM | SOCK_CLOEXEC, 0);
-    sockaddr_un addr{};
-    addr.sun_family = AF_UNIX;
-    std::memcpy(addr.sun_path, name_.data(), name_.size());
-    addr.sun_path[0] = '\0';
-    const auto len = static_cast<socklen_t>(offsetof(sockaddr_un, sun_path) + name_.size());
-    bound_ = ::bind(fd_, reinterpret_cast<const sockaddr*>(&addr), len) == 0;
-  }
-  ~NotifySocket() { ::close(fd_); }
-  NotifySocket(const NotifySocket&) = delete;
-  NotifySocket& operator=(const NotifySocket&) = delete;
-  const std::string& name() const { return name_; }
-  bool bound() const { return bound_; }
-  // The first message containing `what` within timeout_ms, or "".
-  std::string wait_for(const std::string& what, std::int64_t timeout_ms) {
-    const std::int64_t end = rt::monotonic_now_ns() + timeout_ms * kMs;
-    while (rt::monotonic_now_ns() < end) {
-      pollfd p{fd_, POLLIN, 0};
-      if (::poll(&p, 1, 100) != 1) continue;
-      char buf[4096];
-      const ssize_t n = ::recv(fd_, buf, sizeof buf, 0);
-      if (n <= 0) continue;
-      const std::string msg(buf, static_cast<std::size_t>(n));
-      if (msg.find(what) != std::string::npos) return msg;
-    }
-    return "";
-  }
-
- private:
-  std::string name_;
-  int fd_ = -1;
-  bool bound_ = false;
-};
-
+// vio-firmware with args and extra environment; stdout and stderr to out_file.
 pid_t spawn(const std::vector<std::string>& args, const std::vector<std::string>& env_extra, const fs::path& out_file) {
-  std::vector<std::string> argv_s{kFirmware};
-  argv_s.insert(argv_s.end(), args.begin(), args.end());
-  std::vector<char*> argv;
-  for (auto& a : argv_s) argv.push_back(a.data());
-  argv.push_back(nullptr);
-  std::vector<std::string> env_s(env_extra);
-  for (char** e = environ; *e != nullptr; ++e) env_s.emplace_back(*e);
-  std::vector<char*> envp;
-  for (auto& e : env_s) envp.push_back(e.data());
-  envp.push_back(nullptr);
-  posix_spawn_file_actions_t fa;
-  posix_spawn_file_actions_init(&fa);
-  posix_spawn_file_actions_addopen(&fa, 1, out_file.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-  posix_spawn_file_actions_adddup2(&fa, 1, 2);
-  pid_t pid = -1;
-  if (posix_spawn(&pid, kFirmware, &fa, nullptr, argv.data(), envp.data()) != 0) pid = -1;
-  posix_spawn_file_actions_destroy(&fa);
-  return pid;
-}
-
-// Exit code, or -1 (killed after timeout_ms) / -2 (signalled).
-int wait_exit(pid_t pid, std::int64_t timeout_ms) {
-  const std::int64_t end = rt::monotonic_now_ns() + timeout_ms * kMs;
-  int status = 0;
-  while (rt::monotonic_now_ns() < end) {
-    const pid_t r = ::waitpid(pid, &status, WNOHANG);
-    if (r == pid) return WIFEXITED(status) ? WEXITSTATUS(status) : -2;
-    rt::sleep_for_ns(20 * kMs);
-  }
-  ::kill(pid, SIGKILL);
-  (void)::waitpid(pid, &status, 0);
-  return -1;
+  vio::test::SpawnOptions o;
+  o.extra_env = env_extra;
+  o.stdout_file = out_file;
+  return vio::test::spawn(kFirmware, args, o);
 }
 
 int sh(const std::string& cmd) {
@@ -191,7 +111,7 @@ TEST_F(FirmwareLiveHil, RunsOnVividUhidAndVcanUntilSigterm) {
   ASSERT_EQ(sh(std::string(kCandump) + " -L vcan0 > /tmp/live-candump.log 2>&1 & echo $! > /tmp/candump.pid"), 0);
   rt::sleep_for_ns(300 * kMs);
 
-  NotifySocket notify;
+  vio::test::NotifySocket notify("live_hil");
   ASSERT_TRUE(notify.bound());
   const fs::path out = dir_ / "live-out.txt";
   const fs::path stats = dir_ / "live-stats.json";
