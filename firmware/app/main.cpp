@@ -156,6 +156,8 @@ int run(const vio::firmware::CliOptions& opt) {
     s.imu_to_can_ns = publisher.imu_to_can_ns().summary();
     s.publisher = publisher.stats();
     s.init_time_s = estimator.init_time_s();
+    s.moving_start = estimator.counters().moving_starts > 0;
+    s.lossless = sources.lossless();
     s.estimator_resets = estimator.counters().resets;
     s.data_span_s = sources.data_span_s(s.pipeline, s.wall_s);
     if (recorder) s.recording = recorder->stats();

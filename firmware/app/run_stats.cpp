@@ -80,6 +80,7 @@ std::string to_json(const RunStats& s) {
   o << "  \"data_span_s\": " << num(s.data_span_s) << ",\n";
   o << "  \"peak_rss_mb\": " << num(s.peak_rss_mb) << ",\n";
   o << "  \"init_time_s\": " << (s.init_time_s >= 0 ? num(s.init_time_s) : "null") << ",\n";
+  o << "  \"init_mode\": \"" << (s.init_time_s < 0 ? "none" : s.moving_start ? "moving" : "static") << "\",\n";
   o << "  \"reset_count\": " << s.estimator_resets << ",\n";
   const char* status_names[4] = {"initialising", "tracking", "inertial_only", "lost"};
   o << "  \"status_share\": {";
@@ -122,12 +123,17 @@ std::string to_summary(const RunStats& s) {
     << (s.data_span_s > 0 ? num(static_cast<double>(pub.poses) / s.data_span_s) : "-") << " Hz of sensor time; "
     << pub.can_frames_out << " CAN frames out, " << pub.can_frames_failed << " failed\n";
   if (s.imu_to_can_ns.count > 0) {
-    o << "latency IMU sample -> CAN send: p50 " << num(static_cast<double>(s.imu_to_can_ns.p50) * 1e-3) << " us, p99 "
+    o << (s.lossless ? "IMU sample -> CAN send (lossless replay: includes waiting for the estimator, not a real-time "
+                       "latency): p50 "
+                     : "latency IMU sample -> CAN send: p50 ")
+      << num(static_cast<double>(s.imu_to_can_ns.p50) * 1e-3) << " us, p99 "
       << num(static_cast<double>(s.imu_to_can_ns.p99) * 1e-3) << " us, p99.9 "
       << num(static_cast<double>(s.imu_to_can_ns.p999) * 1e-3) << " us, max "
       << num(static_cast<double>(s.imu_to_can_ns.max) * 1e-3) << " us\n";
   }
-  o << "init:   " << (s.init_time_s >= 0 ? num(s.init_time_s) + " s after the first IMU sample (static)" : "never") << "\n";
+  const std::string init_mode = s.moving_start ? "moving start" : "static";
+  o << "init:   " << (s.init_time_s >= 0 ? num(s.init_time_s) + " s after the first IMU sample (" + init_mode + ")" : "never")
+    << "\n";
   o << "cpu:    " << num(s.cpu_total_s) << " s total;";
   for (const auto& t : p.thread_cpu) o << ' ' << t.name << ' ' << num(t.cpu_s) << " s;";
   o << "\npeak RSS " << num(s.peak_rss_mb) << " MB\n";

@@ -20,6 +20,10 @@ struct RunStats {
   rt::LatencyHistogram::Summary imu_to_can_ns;
   PosePublisherStats publisher;
   double init_time_s = -1.0;  // < 0: never initialised
+  bool moving_start = false;  // initialised without a still window (VisualInertialEstimator)
+  // A replay at maximum speed: every hand-off waits for the stage after it, so the IMU -> CAN
+  // figures include that queueing and say nothing about real-time latency.
+  bool lossless = false;
   std::uint64_t estimator_resets = 0;  // re-initialisations after divergence or a long gap
   double wall_s = 0.0;
   double cpu_total_s = 0.0;

@@ -96,6 +96,7 @@ target_compile_definitions(vi_estimator_replay_test PRIVATE VIO_SHARED_DATA_DIR=
 vio_add_test(firmware_config_test LABELS unit SOURCES firmware_config_test.cpp LIBS vio::firmware_config)
 target_compile_definitions(firmware_config_test PRIVATE VIO_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 vio_add_test(board_config_test LABELS unit SOURCES board_config_test.cpp LIBS vio::firmware_app)
+vio_add_test(run_stats_test LABELS unit SOURCES run_stats_test.cpp LIBS vio::firmware_app)
 vio_add_test(sd_notify_test LABELS unit SOURCES sd_notify_test.cpp LIBS vio::firmware_health)
 # The vio-firmware process: signals, systemd notifications on a socket of the test, exit codes.
 vio_add_test(firmware_process_test LABELS unit SOURCES firmware_process_test.cpp TIMEOUT 120)

@@ -1,0 +1,48 @@
+// The statistics vio-firmware writes (--stats-out JSON, the summary it prints): every key scripts
+// rely on (issue 5's list), how the estimator started, and the IMU -> CAN figure labelled for what
+// it is in a lossless replay (queueing, not real-time latency).
+#include "run_stats.hpp"
+
+#include <gtest/gtest.h>
+
+#include <string>
+
+namespace vio::firmware {
+namespace {
+
+TEST(RunStats, JsonHasEveryKeyScriptsRelyOn) {
+  RunStats s;
+  s.init_time_s = 1.25;
+  const std::string json = to_json(s);
+  for (const char* key : {"frames_in", "frames_processed", "frames_dropped", "imu_in", "imu_dropped", "poses_out",
+                          "pose_rate_hz", "can_frames_out", "can_frames_failed", "latency_imu_to_can_us",
+                          "frame_processing_ms", "cpu_s", "wall_s", "peak_rss_mb", "init_time_s", "reset_count",
+                          "status_share", "init_mode"}) {
+    EXPECT_NE(json.find(std::string("\"") + key + "\":"), std::string::npos) << key << " missing in\n" << json;
+  }
+  EXPECT_NE(json.find("\"init_mode\": \"static\""), std::string::npos) << json;
+}
+
+TEST(RunStats, InitModeSaysHowTheEstimatorStarted) {
+  RunStats s;
+  EXPECT_NE(to_json(s).find("\"init_mode\": \"none\""), std::string::npos);
+  EXPECT_NE(to_summary(s).find("init:   never"), std::string::npos);
+  s.init_time_s = 3.0;
+  s.moving_start = true;
+  EXPECT_NE(to_json(s).find("\"init_mode\": \"moving\""), std::string::npos);
+  EXPECT_NE(to_summary(s).find("(moving start)"), std::string::npos) << to_summary(s);
+}
+
+TEST(RunStats, LosslessReplayDoesNotCallQueueingLatency) {
+  RunStats s;
+  s.imu_to_can_ns.count = 10;
+  s.imu_to_can_ns.p50 = 50'000;
+  EXPECT_NE(to_summary(s).find("latency IMU sample -> CAN send: p50 50"), std::string::npos) << to_summary(s);
+  s.lossless = true;
+  const std::string text = to_summary(s);
+  EXPECT_EQ(text.find("latency IMU sample"), std::string::npos) << text;
+  EXPECT_NE(text.find("not a real-time latency"), std::string::npos) << text;
+}
+
+}  // namespace
+}  // namespace vio::firmware
