@@ -3,7 +3,7 @@
 # so host tests and the fuzzer drive them; the driver runs against a scripted chip behind the
 # SpiDevice seam on the host (tests/drivers/spi_imu_*) and against an emulated chip behind a
 # fake SPI controller in the qemu guest (tests/hil/spi_imu_hil_test.cpp).
-# DeviceClockModel (device clock -> CLOCK_MONOTONIC) is shared with hid_imu, hence that link.
+# DeviceClockModel (device clock -> CLOCK_MONOTONIC) is drivers/device_clock, shared with hid_imu.
 add_library(vio_drivers_spi_imu STATIC
   src/spi_device.cpp
   src/icm42688_fifo.cpp
@@ -12,5 +12,5 @@ add_library(vio_drivers_spi_imu STATIC
   src/icm42688.cpp)
 add_library(vio::drivers_spi_imu ALIAS vio_drivers_spi_imu)
 target_include_directories(vio_drivers_spi_imu PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
-target_link_libraries(vio_drivers_spi_imu PUBLIC vio::hal vio::rt vio::drivers_hid_imu vio::drivers_gpiod)
+target_link_libraries(vio_drivers_spi_imu PUBLIC vio::hal vio::rt vio::drivers_device_clock vio::drivers_gpiod)
 vio_target_defaults(vio_drivers_spi_imu)

@@ -56,7 +56,7 @@ vio_add_test(gpiod_config_test LABELS unit SOURCES gpiod_config_test.cpp LIBS vi
 # hid_imu (HidImu over hidapi; report codec, DeviceClockModel, HidImuStream). The device is scripted
 # through HidTransport; the tests against a virtual device on /dev/uhid are in tests/hil/.
 vio_add_test(hid_imu_report_test LABELS unit SOURCES hid_imu_report_test.cpp LIBS vio::drivers_hid_imu)
-vio_add_test(device_clock_model_test LABELS unit SOURCES device_clock_model_test.cpp LIBS vio::drivers_hid_imu)
+vio_add_test(device_clock_model_test LABELS unit SOURCES device_clock_model_test.cpp LIBS vio::drivers_device_clock)
 vio_add_test(hid_imu_stream_test LABELS unit SOURCES hid_imu_stream_test.cpp LIBS vio::drivers_hid_imu)
 vio_add_test(hid_imu_test LABELS unit SOURCES hid_imu_test.cpp LIBS vio::drivers_hid_imu vio::rt_alloc_guard)
 vio_add_fuzzer(hid_imu_report_fuzz

@@ -7,7 +7,7 @@
 #include <cstdint>
 #include <random>
 
-#include "vio/drivers/hid_imu/device_clock_model.hpp"
+#include "vio/drivers/device_clock/device_clock_model.hpp"
 
 namespace vio::drivers {
 namespace {

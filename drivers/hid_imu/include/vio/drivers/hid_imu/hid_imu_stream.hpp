@@ -22,7 +22,7 @@
 #include <cstdint>
 #include <span>
 
-#include "vio/drivers/hid_imu/device_clock_model.hpp"
+#include "vio/drivers/device_clock/device_clock_model.hpp"
 #include "vio/drivers/hid_imu/hid_imu_report.hpp"
 #include "vio/hal/imu.hpp"
 #include "vio/hal/status.hpp"

@@ -37,7 +37,7 @@
 #include <string>
 
 #include "vio/drivers/gpiod/gpiod_edges.hpp"
-#include "vio/drivers/hid_imu/device_clock_model.hpp"
+#include "vio/drivers/device_clock/device_clock_model.hpp"
 #include "vio/drivers/spi_imu/icm42688_config.hpp"
 #include "vio/drivers/spi_imu/icm42688_registers.hpp"
 #include "vio/drivers/spi_imu/imu_rest_check.hpp"

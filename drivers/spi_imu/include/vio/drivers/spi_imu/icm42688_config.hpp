@@ -8,7 +8,7 @@
 #include <optional>
 #include <string>
 
-#include "vio/drivers/hid_imu/device_clock_model.hpp"
+#include "vio/drivers/device_clock/device_clock_model.hpp"
 
 namespace vio::drivers {
 

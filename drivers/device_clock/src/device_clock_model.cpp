@@ -1,4 +1,4 @@
-#include "vio/drivers/hid_imu/device_clock_model.hpp"
+#include "vio/drivers/device_clock/device_clock_model.hpp"
 
 #include <algorithm>
 #include <cmath>
