@@ -7,15 +7,21 @@
 //      stops it with exit 0, its statistics show IMU samples and frames in, and candump saw the CAN
 //      pose frames (VIO_State at 0x300 ... ) it counted as sent;
 //   2. --record DIR --duration 4: the recording (EuRoC layout) holds the virtual IMU's values and
-//      vivid's frames, and vio-firmware --replay DIR replays every recorded sample and frame.
+//      vivid's frames, and vio-firmware --replay DIR replays every recorded sample and frame;
+//   3. the system clock (CLOCK_REALTIME) stepped +1 h and then -2 h while it runs: nothing notices,
+//      the VIO_State stamps on the bus keep increasing one IMU period apart.
 // Under TCG emulation timings only show that things run, not real-time behaviour: the threads run
 // SCHED_OTHER here (an emulated estimator at SCHED_FIFO would starve the test's own IMU emitter).
 #include <gtest/gtest.h>
 #include <signal.h>
+#include <time.h>
 #include <unistd.h>
 
+#include <algorithm>
+#include <cerrno>
 #include <cstddef>
 #include <cstdlib>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <regex>
@@ -26,6 +32,7 @@
 
 #include "child_process.hpp"
 #include "vio/drivers/replay/euroc_dataset.hpp"
+#include "vio_can.h"
 #include "vio/rt/clock.hpp"
 #include "virtual_hid_imu.hpp"
 
@@ -159,6 +166,85 @@ TEST_F(FirmwareLiveHil, RunsOnVividUhidAndVcanUntilSigterm) {
   EXPECT_GT(state, 0U) << "candump saw no VIO_State on vcan0";
   EXPECT_LE(static_cast<double>(ours), can_out) << "candump saw more than was sent";
   EXPECT_GE(static_cast<double>(ours), 0.9 * can_out) << "frames counted as sent but not on the bus";
+}
+
+// Steps CLOCK_REALTIME by delta_s (as `date -s` or an NTP step would).
+bool step_system_clock(int delta_s) {
+  timespec now{};
+  if (::clock_gettime(CLOCK_REALTIME, &now) != 0) return false;
+  now.tv_sec += delta_s;
+  return ::clock_settime(CLOCK_REALTIME, &now) == 0;
+}
+
+// Sensor-time stamps (us, unwrapped) of the VIO_State frames (id 0x300) in a candump -L log.
+std::vector<std::uint64_t> state_stamps_us(const fs::path& log) {
+  std::vector<std::uint64_t> out;
+  std::ifstream dump(log);
+  const std::regex state_line(" vcan0 300#([0-9A-F]{16})");
+  for (std::string line; std::getline(dump, line);) {
+    std::smatch m;
+    if (!std::regex_search(line, m, state_line)) continue;
+    std::uint8_t data[8];
+    for (int k = 0; k < 8; ++k) data[k] = static_cast<std::uint8_t>(std::stoi(m[1].str().substr(2 * static_cast<std::size_t>(k), 2), nullptr, 16));
+    vio_can_state st{};
+    vio_can_state_decode(data, &st);
+    out.push_back(out.empty() ? st.timestamp_us : vio_can_unwrap_timestamp_us(out.back(), st.timestamp_us));
+  }
+  return out;
+}
+
+// Everything in the firmware runs on CLOCK_MONOTONIC (issue 7: "clock step of the system clock must
+// not matter"): stepped +1 h and then -2 h while it runs live, the pose stream does not notice.
+TEST_F(FirmwareLiveHil, SystemClockStepsDoNotMatter) {
+  VirtualImu imu;
+  ASSERT_TRUE(imu.ok());
+  imu.start_emitting();
+  const fs::path dump = "/tmp/step-candump.log";
+  ASSERT_EQ(sh(std::string(kCandump) + " -L vcan0 > " + dump.string() + " 2>&1 & echo $! > /tmp/candump.pid"), 0);
+  rt::sleep_for_ns(300 * kMs);
+  vio::test::NotifySocket notify("live_hil_step");
+  ASSERT_TRUE(notify.bound());
+  const fs::path out = dir_ / "step-out.txt";
+  const fs::path stats = dir_ / "step-stats.json";
+  const pid_t pid = spawn({"--config", (dir_ / "live.yaml").string(), "--stats-out", stats.string()},
+                          {"NOTIFY_SOCKET=" + notify.name()}, out);
+  ASSERT_GT(pid, 0);
+  EXPECT_FALSE(notify.wait_for("READY=1", 60'000).empty()) << read_file(out);
+  rt::sleep_for_ns(1500 * kMs);
+  const bool forward = step_system_clock(3600);
+  rt::sleep_for_ns(1500 * kMs);
+  const bool back = step_system_clock(-7200);
+  rt::sleep_for_ns(1500 * kMs);
+  const bool restored = step_system_clock(3600);
+  ASSERT_EQ(::kill(pid, SIGTERM), 0);
+  const int rc = wait_exit(pid, 30'000);
+  rt::sleep_for_ns(300 * kMs);
+  (void)sh("kill $(cat /tmp/candump.pid)");
+  imu.stop_emitting();
+  ASSERT_TRUE(forward && back && restored) << "clock_settime(CLOCK_REALTIME) refused: " << std::strerror(errno);
+  ASSERT_EQ(rc, 0) << read_file(out);
+
+  const std::vector<std::uint64_t> t = state_stamps_us(dump);
+  const double imu_in = json_number(read_file(stats), "imu_in");
+  ASSERT_GT(t.size(), 500U) << "too few VIO_State frames for 4.5 s at 200 Hz";
+  std::uint64_t max_step_us = 0;
+  std::size_t not_increasing = 0;
+  for (std::size_t k = 1; k < t.size(); ++k) {
+    if (t[k] <= t[k - 1]) {
+      ++not_increasing;
+      continue;
+    }
+    max_step_us = std::max(max_step_us, t[k] - t[k - 1]);
+  }
+  std::printf("clock steps +1 h, -2 h, +1 h: %zu VIO_State frames (imu_in %.0f), stamps not increasing %zu, largest step "
+              "%.1f ms, span %.2f s\n",
+              t.size(), imu_in, not_increasing, static_cast<double>(max_step_us) * 1e-3,
+              static_cast<double>(t.back() - t.front()) * 1e-6);
+  EXPECT_EQ(not_increasing, 0U);
+  // 5 ms at 200 Hz; the emulated guest's scheduling stretches it now and then, a clock step would
+  // show as an hour.
+  EXPECT_LT(max_step_us, 100'000U);
+  EXPECT_GE(static_cast<double>(t.size()), 0.9 * imu_in) << "epochs missing on the bus";
 }
 
 TEST_F(FirmwareLiveHil, RecordingOfLiveSensorsReplays) {
