@@ -126,8 +126,15 @@ TEST(VisualInertialImuFaults, Gap1s) {
 // waited for the camera); ReplayImu now lets the first sample after a gap out while a camera waits
 // on a frame inside it.
 TEST(VisualInertialImuFaults, Gap1sAtMaxSpeed) {
+  // A hang is a replay that does not end: 3-5 s wall in the release build, 10-20x that under a
+  // sanitizer (an ASan run beside another test once took 41 s).
+#if defined(__SANITIZE_THREAD__) || defined(__SANITIZE_ADDRESS__)
+  constexpr double kGiveUpS = 600.0;
+#else
+  constexpr double kGiveUpS = 60.0;
+#endif
   const ImuCase c = run_imu_case("vio_fw_vi_imu_gap1s_max", "imu_gap=5-6", 12.0, {}, drivers::ReplayClockOptions::kMaxSpeed,
-                                 30.0);
+                                 kGiveUpS);
   ASSERT_EQ(c.f.r.pipeline.imu_published, c.f.dataset_imu) << "the replay hung in the IMU gap";
   // At max speed the frames inside the gap reach the smoother with the first sample after it: the
   // interval spans the 1 s hole and is refused (max_imu_gap_s), not bridged by one held sample.
