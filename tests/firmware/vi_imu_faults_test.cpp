@@ -106,8 +106,8 @@ TEST(VisualInertialImuFaults, Gap1s) {
   const double gap = max_pose_gap_s(c.f.r);
   EXPECT_GE(gap, 1.0);
   EXPECT_LE(gap, 1.0 + 2e-9 * static_cast<double>(c.imu_period_ns));
-  // A second without IMU is longer than the smoother's buffer: at most one counted restart from the
-  // last good state, with a continuous output frame.
+  // A second without IMU is longer than the smoother bridges (max_imu_gap_s): at most one counted
+  // restart from the dead-reckoned pose, with a continuous output frame.
   EXPECT_LE(c.counters.resets, 1U);
   const double back = seconds_to_tracking(c.f.r, 6.0);
   EXPECT_LT(back, 2.0);
