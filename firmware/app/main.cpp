@@ -152,6 +152,7 @@ int run(const vio::firmware::CliOptions& opt) {
     s.wall_s = static_cast<double>(rt::monotonic_now_ns() - t0) * 1e-9;
     s.pipeline = pipeline.stats();
     s.frame_processing_ns = pipeline.frame_processing_ns().summary();
+    s.frame_cpu_ns = pipeline.frame_cpu_ns().summary();
     s.frame_handoff_ns = pipeline.frame_handoff_ns().summary();
     s.imu_to_can_ns = publisher.imu_to_can_ns().summary();
     s.publisher = publisher.stats();

@@ -16,6 +16,7 @@ namespace vio::firmware {
 struct RunStats {
   SensorPipelineStats pipeline;
   rt::LatencyHistogram::Summary frame_processing_ns;
+  rt::LatencyHistogram::Summary frame_cpu_ns;
   rt::LatencyHistogram::Summary frame_handoff_ns;
   rt::LatencyHistogram::Summary imu_to_can_ns;
   PosePublisherStats publisher;

@@ -261,8 +261,10 @@ void SensorPipeline::estimator_main(rt::StopToken stop) {
         out_of_order_.fetch_add(1, std::memory_order_relaxed);
       } else {
         last_frame_t_ns = frame_t_ns;
+        const std::int64_t cpu0_ns = rt::thread_cpu_time_ns();
         sink_.on_frame(qf->frame);
         frame_processing_ns_.record(rt::monotonic_now_ns() - t0);
+        frame_cpu_ns_.record(rt::thread_cpu_time_ns() - cpu0_ns);
         frames_processed_.fetch_add(1, std::memory_order_relaxed);
       }
       camera_.release(qf->frame.buffer_index);

@@ -94,6 +94,9 @@ class SensorPipeline {
   const rt::LatencyHistogram& frame_handoff_ns() const noexcept { return frame_handoff_ns_; }
   // Time the sink spent in on_frame().
   const rt::LatencyHistogram& frame_processing_ns() const noexcept { return frame_processing_ns_; }
+  // The estimator thread's CPU time (CLOCK_THREAD_CPUTIME_ID) in on_frame(): the cost of a frame on
+  // one core, which the wall time above overstates whenever the core is shared.
+  const rt::LatencyHistogram& frame_cpu_ns() const noexcept { return frame_cpu_ns_; }
 
  private:
   struct Rings;
@@ -132,6 +135,7 @@ class SensorPipeline {
   std::atomic<bool> estimator_drained_{false};
   rt::LatencyHistogram frame_handoff_ns_;
   rt::LatencyHistogram frame_processing_ns_;
+  rt::LatencyHistogram frame_cpu_ns_;
 };
 
 }  // namespace vio::firmware
