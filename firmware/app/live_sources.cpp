@@ -1,13 +1,16 @@
 #include "live_sources.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <exception>
 #include <memory>
+#include <optional>
 #include <stdexcept>
 #include <string>
 
 #include "exit_codes.hpp"
 #include "vio/drivers/hid_imu/hid_imu.hpp"
+#include "vio/drivers/spi_imu/adis16448.hpp"
 #include "vio/drivers/spi_imu/icm42688.hpp"
 #include "vio/drivers/socketcan/socketcan_bus.hpp"
 #include "vio/drivers/v4l2/v4l2_camera.hpp"
@@ -83,32 +86,41 @@ std::unique_ptr<hal::Imu> make_live_imu(const FirmwareConfig& cfg) {
         throw SourceError(kExitConfig, cfg.source + ": sensors.imu: " + e.what());
       }
     }
-    case ImuDriver::icm42688: {
-      drivers::Icm42688DeviceConfig d;
-      d.spi.path = c.device;
-      d.imu.odr_hz = static_cast<std::uint32_t>(std::lround(c.rate_hz));
-      d.imu.R_i_s = rotation_from_axis_map(c.axis_map);
+    case ImuDriver::icm42688:
+    case ImuDriver::adis16448: {
+      std::optional<drivers::GpiodEdgesConfig> data_ready;
       if (!c.data_ready.chip.empty() && c.data_ready.line >= 0) {
         drivers::GpiodEdgesConfig g;
         g.chip = c.data_ready.chip;
         g.lines = {static_cast<std::uint32_t>(c.data_ready.line)};
         g.edges = drivers::GpioEdgeKind::rising;
         g.consumer = "vio-imu-drdy";
-        d.data_ready = g;
+        data_ready = g;
       }
       try {
-        return drivers::open_icm42688(d);
+        if (c.driver == ImuDriver::icm42688) {
+          drivers::Icm42688DeviceConfig d;
+          d.spi.path = c.device;
+          d.imu.odr_hz = static_cast<std::uint32_t>(std::lround(c.rate_hz));
+          d.imu.R_i_s = rotation_from_axis_map(c.axis_map);
+          d.data_ready = data_ready;
+          return drivers::open_icm42688(d);
+        }
+        // ADIS16448: the internal sample clock is 819.2 Hz decimated by 2^D (datasheet, SMPL_PRD):
+        // the nearest such rate to rate_hz (200 Hz -> D = 2, 204.8 Hz).
+        drivers::Adis16448DeviceConfig d;
+        d.spi.path = c.device;
+        const double D = std::round(std::log2(819.2 / c.rate_hz));
+        d.imu.decimation_log2 = static_cast<std::uint32_t>(std::clamp(D, 0.0, 6.0));
+        d.imu.R_i_s = rotation_from_axis_map(c.axis_map);
+        d.data_ready = data_ready;
+        return drivers::open_adis16448(d);
       } catch (const std::invalid_argument& e) {
         throw SourceError(kExitConfig, cfg.source + ": sensors.imu: " + e.what());
       } catch (const std::exception& e) {
         throw SourceError(kExitDriver, std::string("IMU did not start: ") + e.what());
       }
     }
-    case ImuDriver::adis16448:
-      // Only the ICM-42688-P of the SPI IMUs has a driver (drivers/spi_imu) in this build.
-      throw SourceError(kExitDriver, "sensors.imu.driver " + name + " (" + c.device +
-                                         "): the ADIS16448 driver is not in this build; this build has "
-                                         "icm42688 (SPI) and hid (USB HID IMU), or run a replay with --replay DIR");
     case ImuDriver::replay: break;
   }
   throw SourceError(kExitUsage, cfg.source + ": sensors.imu.driver replay needs --replay DIR");

@@ -2,8 +2,8 @@
 // The sources of a live run (--config FILE without --replay): the drivers the configuration names,
 //   sensors.camera.driver  v4l2 -> drivers/v4l2 V4l2Camera (frames converted to grey8)
 //   sensors.imu.driver     hid  -> drivers/hid_imu HidImu (axis_map -> R_i_s)
-//                          icm42688, adis16448 -> not in this build (exit 4; make_live_imu() is
-//                          the one place to add them)
+//                          icm42688 -> drivers/spi_imu Icm42688 (FIFO, data-ready edges if wired)
+//                          adis16448 -> drivers/spi_imu Adis16448 (burst reads, data-ready edges)
 //   can.enabled            SocketCanBus on can.interface (classic, or FD with can.fd), or the
 //                          --can-log file instead of the bus
 // with the calibration of the configuration (required live: exit 6 without it). The drivers are

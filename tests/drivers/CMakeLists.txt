@@ -75,3 +75,11 @@ vio_add_fuzzer(icm42688_fifo_fuzz
   SOURCES fuzz/icm42688_fifo_fuzz.cpp
   LIBS vio::drivers_spi_imu vio::drivers_fake
   CORPUS ${PROJECT_SOURCE_DIR}/tests/fuzz/corpus/icm42688_fifo_fuzz)
+# ADIS16448 (burst codec, register table; the driver against adis16448_fake_chip.hpp).
+vio_add_test(adis16448_burst_test LABELS unit SOURCES adis16448_burst_test.cpp LIBS vio::drivers_spi_imu)
+vio_add_test(adis16448_test LABELS unit SOURCES adis16448_test.cpp
+  LIBS vio::drivers_spi_imu vio::drivers_fake vio::rt_alloc_guard)
+vio_add_fuzzer(adis16448_burst_fuzz
+  SOURCES fuzz/adis16448_burst_fuzz.cpp
+  LIBS vio::drivers_spi_imu vio::drivers_fake
+  CORPUS ${PROJECT_SOURCE_DIR}/tests/fuzz/corpus/adis16448_burst_fuzz)

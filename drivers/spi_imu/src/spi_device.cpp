@@ -5,6 +5,7 @@
 #include <sys/ioctl.h>
 #include <unistd.h>
 
+#include <array>
 #include <cerrno>
 #include <cstring>
 #include <stdexcept>
@@ -71,6 +72,58 @@ hal::IoStatus SpidevDevice::transfer(std::span<const std::uint8_t> tx, std::span
   xfer.bits_per_word = config_.bits_per_word;
   // SPI_IOC_MESSAGE(1) returns the number of bytes transferred.
   const int rc = ::ioctl(fd_, SPI_IOC_MESSAGE(1), &xfer);
+  if (rc < 0) {
+    last_errno_ = errno;
+    return spidev_status_from_errno(last_errno_);
+  }
+  if (static_cast<std::size_t>(rc) != tx.size()) {
+    last_errno_ = EIO;
+    return hal::IoStatus::io_error;
+  }
+  return hal::IoStatus::ok;
+}
+
+hal::IoStatus SpiDevice::transfer_frames(std::span<const std::uint8_t> tx, std::span<std::uint8_t> rx,
+                                         std::size_t frame_bytes, std::uint32_t /*stall_us*/) noexcept {
+  if (tx.size() != rx.size() || frame_bytes == 0 || tx.empty() || tx.size() % frame_bytes != 0 ||
+      tx.size() / frame_bytes > kMaxFrames) {
+    return hal::IoStatus::bad_data;
+  }
+  for (std::size_t off = 0; off < tx.size(); off += frame_bytes) {
+    if (const hal::IoStatus st = transfer(tx.subspan(off, frame_bytes), rx.subspan(off, frame_bytes));
+        st != hal::IoStatus::ok) {
+      return st;
+    }
+  }
+  return hal::IoStatus::ok;
+}
+
+hal::IoStatus SpidevDevice::transfer_frames(std::span<const std::uint8_t> tx, std::span<std::uint8_t> rx,
+                                            std::size_t frame_bytes, std::uint32_t stall_us) noexcept {
+  if (tx.size() != rx.size() || frame_bytes == 0 || tx.empty() || tx.size() % frame_bytes != 0 ||
+      tx.size() / frame_bytes > kMaxFrames || stall_us > 0xFFFF) {
+    return hal::IoStatus::bad_data;
+  }
+  const std::size_t n = tx.size() / frame_bytes;
+  std::array<spi_ioc_transfer, kMaxFrames> xfers{};
+  for (std::size_t k = 0; k < n; ++k) {
+    spi_ioc_transfer& x = xfers[k];
+    x.tx_buf = reinterpret_cast<std::uintptr_t>(tx.data() + k * frame_bytes);
+    x.rx_buf = reinterpret_cast<std::uintptr_t>(rx.data() + k * frame_bytes);
+    x.len = static_cast<std::uint32_t>(frame_bytes);
+    x.speed_hz = config_.speed_hz;
+    x.bits_per_word = config_.bits_per_word;
+    if (k + 1 < n) {
+      // Documentation/spi/spidev.rst: cs_change deselects the chip after this transfer;
+      // delay_usecs waits after it (the SPI core adds its own CS-high delay, 10 us by default).
+      x.cs_change = 1;
+      x.delay_usecs = static_cast<std::uint16_t>(stall_us);
+    }
+  }
+  // SPI_IOC_MESSAGE(n) spelled with _IOC: the macro's char[SPI_MSGSIZE(n)] is a variable-length
+  // array type for a run-time n, which ISO C++ forbids.
+  const unsigned long request = _IOC(_IOC_WRITE, SPI_IOC_MAGIC, 0, SPI_MSGSIZE(n));
+  const int rc = ::ioctl(fd_, request, xfers.data());
   if (rc < 0) {
     last_errno_ = errno;
     return spidev_status_from_errno(last_errno_);

@@ -3,6 +3,7 @@
 // with chip select held for its whole length (a register burst: address byte, then data), so a
 // host test can put a scripted register file behind it (tests/drivers/spi_imu_fake_device.hpp)
 // and the target uses spidev (SpidevDevice).
+#include <cstddef>
 #include <cstdint>
 #include <span>
 #include <string>
@@ -19,14 +20,23 @@ class SpiDevice {
   // (rx/tx of different sizes). Allocates nothing.
   [[nodiscard]] virtual hal::IoStatus transfer(std::span<const std::uint8_t> tx,
                                                std::span<std::uint8_t> rx) noexcept = 0;
+  // Several frames of frame_bytes each in a row, chip select released between frames for at
+  // least stall_us (chips with word-wise register access, e.g. the ADIS16448: 16-bit frames
+  // with tSTALL between them). tx.size() == rx.size(), a multiple of frame_bytes, at most
+  // kMaxFrames frames: otherwise bad_data. The default runs one transfer() per frame, which
+  // releases chip select between them but cannot promise the stall time (fakes); SpidevDevice
+  // sends them as one message with the gaps. Allocates nothing.
+  static constexpr std::size_t kMaxFrames = 16;
+  [[nodiscard]] virtual hal::IoStatus transfer_frames(std::span<const std::uint8_t> tx, std::span<std::uint8_t> rx,
+                                                      std::size_t frame_bytes, std::uint32_t stall_us) noexcept;
   // For error messages: "/dev/spidev0.0".
   [[nodiscard]] virtual const std::string& name() const noexcept = 0;
 };
 
 struct SpidevConfig {
   std::string path = "/dev/spidev0.0";
-  std::uint8_t mode = 3;             // SPI_MODE_0..3; the ICM-42688 takes 0 or 3 (DS-000347 9.4)
-  std::uint32_t speed_hz = 10'000'000;  // the ICM-42688 allows 24 MHz; 10 MHz leaves margin
+  std::uint8_t mode = 3;             // SPI_MODE_0..3; the ICM-42688 takes 0 or 3 (DS-000347 9.4), the ADIS16448 3
+  std::uint32_t speed_hz = 10'000'000;  // the ICM-42688 allows 24 MHz; 10 MHz leaves margin (ADIS16448: 1 MHz)
   std::uint8_t bits_per_word = 8;
 };
 
@@ -46,6 +56,10 @@ class SpidevDevice final : public SpiDevice {
 
   [[nodiscard]] hal::IoStatus transfer(std::span<const std::uint8_t> tx,
                                        std::span<std::uint8_t> rx) noexcept override;
+  // One SPI_IOC_MESSAGE(n): each frame a spi_ioc_transfer with cs_change = 1 (chip select
+  // released after it) and delay_usecs = stall_us, except the last.
+  [[nodiscard]] hal::IoStatus transfer_frames(std::span<const std::uint8_t> tx, std::span<std::uint8_t> rx,
+                                              std::size_t frame_bytes, std::uint32_t stall_us) noexcept override;
   [[nodiscard]] const std::string& name() const noexcept override { return config_.path; }
   // errno of the last failed transfer (0 when none failed yet).
   [[nodiscard]] int last_errno() const noexcept { return last_errno_; }
