@@ -1,7 +1,8 @@
 # rt: real-time primitives (lock-free rings, latest-value channel, threads, clocks, histograms).
 # Knows nothing of VIO.
 add_library(vio_rt STATIC
-  src/rt_thread.cpp)
+  src/rt_thread.cpp
+  src/process_memory.cpp)
 add_library(vio::rt ALIAS vio_rt)
 target_include_directories(vio_rt PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(vio_rt PUBLIC Threads::Threads)

@@ -1,6 +1,7 @@
 #pragma once
 // The board configuration (vio/firmware/firmware_config.hpp) turned into the settings of the parts
 // vio-firmware wires together: pipeline threads, CAN pose rates, the health thread's placement.
+#include <cstddef>
 #include <string>
 
 #include "vio/firmware/firmware_config.hpp"
@@ -9,7 +10,11 @@
 
 namespace vio::firmware {
 
-// Thread CPUs and SCHED_FIFO priorities from threads.*. fifo = false leaves every thread
+// Stack sizes of the pipeline threads (the whole stack is locked; see pipeline_config()).
+inline constexpr std::size_t kReaderStackKib = 256;   // IMU, camera readers, publisher
+inline constexpr std::size_t kVisionStackKib = 1024;  // estimator, front end (OpenCV, the smoother)
+
+// Thread CPUs and SCHED_FIFO priorities from threads.*, and the threads' stack sizes. fifo = false leaves every thread
 // SCHED_OTHER (a replay at maximum speed never idles, and FIFO threads would starve the machine);
 // the CPUs still apply.
 SensorPipelineConfig pipeline_config(const FirmwareConfig& config, bool fifo);

@@ -1,9 +1,10 @@
 #include "vio/rt/rt_thread.hpp"
 
+#include "error_text.hpp"
+
 #include <alloca.h>
 #include <pthread.h>
 #include <sched.h>
-#include <sys/mman.h>
 #include <sys/resource.h>
 #include <sys/syscall.h>
 #include <unistd.h>
@@ -13,37 +14,17 @@
 #include <cstdint>
 #include <cstdlib>
 #include <cstring>
-#include <fstream>
 #include <mutex>
-#include <string_view>
+#include <system_error>
 
 namespace vio::rt {
 namespace {
 
+using detail::errno_text;
+using detail::rlimit_text;
+
 constexpr std::size_t kMaxThreadNameLen = 15;       // Linux: 16 bytes including the terminating NUL
 constexpr std::size_t kStackSafetyMarginKib = 32;  // left untouched below a pre-fault, for the body
-
-std::string errno_text(int err) {
-  const char* name = nullptr;
-  switch (err) {
-    case EPERM: name = "EPERM"; break;
-    case EINVAL: name = "EINVAL"; break;
-    case ENOMEM: name = "ENOMEM"; break;
-    case ESRCH: name = "ESRCH"; break;
-    case EAGAIN: name = "EAGAIN"; break;
-    case ERANGE: name = "ERANGE"; break;
-    case EFAULT: name = "EFAULT"; break;
-    case ENOSYS: name = "ENOSYS"; break;
-    default: break;
-  }
-  std::string s = name != nullptr ? std::string(name) : "errno " + std::to_string(err);
-  s += " (";
-  s += std::strerror(err);
-  s += ")";
-  return s;
-}
-
-std::string rlimit_text(rlim_t v) { return v == RLIM_INFINITY ? std::string("unlimited") : std::to_string(v); }
 
 // "0-3,6" for a CPU set.
 std::string cpu_set_text(const cpu_set_t& set) {
@@ -178,37 +159,12 @@ void apply_stack_prefault(std::size_t kib, RequestOutcome& out) {
   out = {RequestOutcome::Status::kOk, what + " done"};
 }
 
-std::uint64_t proc_status_kib(std::string_view key) {
-  std::ifstream f("/proc/self/status");
-  std::string line;
-  while (std::getline(f, line)) {
-    if (line.compare(0, key.size(), key) == 0 && line.size() > key.size() && line[key.size()] == ':') {
-      return std::strtoull(line.c_str() + key.size() + 1, nullptr, 10);
-    }
-  }
-  return 0;
-}
-
-bool sanitizer_build() noexcept {
-#if defined(__SANITIZE_ADDRESS__) || defined(__SANITIZE_THREAD__)
-  return true;
-#elif defined(__has_feature)
-#if __has_feature(address_sanitizer) || __has_feature(thread_sanitizer) || __has_feature(memory_sanitizer)
-  return true;
-#else
-  return false;
-#endif
-#else
-  return false;
-#endif
-}
-
 }  // namespace
 
 std::string RtThreadReport::to_string() const {
   std::string s = "rt thread '" + name + "' (tid " + std::to_string(tid) + "):";
   bool any = false;
-  for (const RequestOutcome* r : {&name_request, &affinity, &priority, &stack_prefault}) {
+  for (const RequestOutcome* r : {&name_request, &affinity, &priority, &stack_prefault, &stack_size}) {
     if (!r->requested()) continue;
     s += any ? "; " : " ";
     s += r->detail;
@@ -227,21 +183,27 @@ struct RtThread::State {
 };
 
 RtThread::RtThread() noexcept = default;
-RtThread::RtThread(RtThread&&) noexcept = default;
+
+RtThread::RtThread(RtThread&& other) noexcept
+    : state_(std::move(other.state_)), thread_(other.thread_), joinable_(other.joinable_) {
+  other.joinable_ = false;
+}
 
 RtThread& RtThread::operator=(RtThread&& other) noexcept {
   if (this != &other) {
     request_stop();
-    if (thread_.joinable()) thread_.join();
+    join();
     state_ = std::move(other.state_);
-    thread_ = std::move(other.thread_);
+    thread_ = other.thread_;
+    joinable_ = other.joinable_;
+    other.joinable_ = false;
   }
   return *this;
 }
 
 RtThread::~RtThread() {
   request_stop();
-  if (thread_.joinable()) thread_.join();
+  join();
 }
 
 const RtThreadReport& RtThread::report() const noexcept {
@@ -260,67 +222,85 @@ bool RtThread::stop_requested() const noexcept {
 StopToken RtThread::stop_token() const noexcept { return state_ ? StopToken(&state_->stop) : StopToken(); }
 
 void RtThread::join() {
-  if (thread_.joinable()) thread_.join();
+  if (!joinable_) return;
+  ::pthread_join(thread_, nullptr);
+  joinable_ = false;
+}
+
+// What the new thread receives; it owns it from pthread_create on.
+struct RtThread::Launch {
+  State* state = nullptr;
+  RtThreadConfig config;
+  std::function<void(StopToken)> body;
+  RequestOutcome stack_size;  // decided by the creating thread
+};
+
+// Runs on the new thread. An exception escaping the body ends the process (std::terminate), as it
+// does for a std::thread.
+void* RtThread::thread_main(void* arg) noexcept {
+  std::unique_ptr<Launch> launch(static_cast<Launch*>(arg));
+  State* st = launch->state;
+  const RtThreadConfig& cfg = launch->config;
+  RtThreadReport r;
+  r.tid = current_tid();
+  // Order: pin first (so a SCHED_FIFO thread never spins on a CPU it is about to leave), then the
+  // priority, then touch the stack on the final CPU.
+  apply_name(cfg.name, r.name_request);
+  apply_affinity(cfg.cpu, r.affinity);
+  apply_priority(cfg.fifo_priority, r.priority);
+  apply_stack_prefault(cfg.prefault_stack_kib, r.stack_prefault);
+  r.stack_size = std::move(launch->stack_size);
+  r.name = current_thread_name();
+  {
+    std::lock_guard<std::mutex> lock(st->mutex);
+    st->report = std::move(r);
+    st->setup_done = true;
+  }
+  st->cv.notify_all();
+  std::function<void(StopToken)> body = std::move(launch->body);
+  launch.reset();  // nothing of the set-up stays allocated while the body runs
+  body(StopToken(&st->stop));
+  return nullptr;
 }
 
 void RtThread::start(RtThreadConfig config, std::function<void(StopToken)> body) {
   state_ = std::make_unique<State>();
   State* st = state_.get();
-  thread_ = std::thread([st, cfg = std::move(config), fn = std::move(body)]() mutable {
-    RtThreadReport r;
-    r.tid = current_tid();
-    // Order: pin first (so a SCHED_FIFO thread never spins on a CPU it is about to leave), then the
-    // priority, then touch the stack on the final CPU.
-    apply_name(cfg.name, r.name_request);
-    apply_affinity(cfg.cpu, r.affinity);
-    apply_priority(cfg.fifo_priority, r.priority);
-    apply_stack_prefault(cfg.prefault_stack_kib, r.stack_prefault);
-    r.name = current_thread_name();
-    {
-      std::lock_guard<std::mutex> lock(st->mutex);
-      st->report = std::move(r);
-      st->setup_done = true;
+  auto launch = std::make_unique<Launch>();
+  launch->state = st;
+  launch->body = std::move(body);
+
+  pthread_attr_t attr;
+  if (const int rc = ::pthread_attr_init(&attr); rc != 0) {
+    throw std::system_error(rc, std::generic_category(), "RtThread: pthread_attr_init");
+  }
+  if (config.stack_kib > 0) {
+    const std::string what = "stack " + std::to_string(config.stack_kib) + " KiB";
+    const long page_l = ::sysconf(_SC_PAGESIZE);
+    const std::size_t page = page_l > 0 ? static_cast<std::size_t>(page_l) : 4096U;
+    const std::size_t bytes = (config.stack_kib * 1024 + page - 1) / page * page;
+    const std::size_t min_bytes = static_cast<std::size_t>(PTHREAD_STACK_MIN);
+    const int rc = bytes < min_bytes ? EINVAL : ::pthread_attr_setstacksize(&attr, bytes);
+    if (rc != 0) {
+      launch->stack_size = {RequestOutcome::Status::kFailed,
+                            what + " refused: " + errno_text(rc) + "; the minimum is " +
+                                std::to_string((min_bytes + 1023) / 1024) + " KiB; running on the default stack"};
+    } else {
+      launch->stack_size = {RequestOutcome::Status::kOk, what + " ok"};
     }
-    st->cv.notify_all();
-    fn(StopToken(&st->stop));
-  });
+  }
+  launch->config = std::move(config);
+  Launch* raw = launch.get();
+  int rc = ::pthread_create(&thread_, &attr, &RtThread::thread_main, raw);
+  ::pthread_attr_destroy(&attr);
+  if (rc != 0) {
+    state_.reset();
+    throw std::system_error(rc, std::generic_category(), "RtThread: pthread_create");
+  }
+  launch.release();  // the thread owns it now
+  joinable_ = true;
   std::unique_lock<std::mutex> lock(st->mutex);
   st->cv.wait(lock, [st] { return st->setup_done; });
 }
-
-MemoryLockReport lock_process_memory() {
-  MemoryLockReport rep;
-  if (::mlockall(MCL_CURRENT | MCL_FUTURE) == 0) {
-    rep.locked_kib = proc_status_kib("VmLck");
-    if (rep.locked_kib > 0) {
-      rep.ok = true;
-      rep.detail = "mlockall(MCL_CURRENT|MCL_FUTURE) ok: " + std::to_string(rep.locked_kib) + " KiB locked";
-    } else {
-      rep.ok = false;
-      rep.detail = sanitizer_build()
-                       ? "mlockall reported success but nothing is locked (VmLck 0 kB): the sanitizer runtime of "
-                         "this build intercepts mlockall as a no-op; running unlocked"
-                       : "mlockall reported success but /proc/self/status shows VmLck 0 kB; running unlocked";
-    }
-    return rep;
-  }
-  const int err = errno;
-  ::munlockall();  // never leave a half-applied MCL_FUTURE behind
-  rlimit rl{};
-  const bool have_rl = ::getrlimit(RLIMIT_MEMLOCK, &rl) == 0;
-  const std::string limit =
-      !have_rl ? std::string("unknown")
-               : (rl.rlim_cur == RLIM_INFINITY ? std::string("unlimited") : std::to_string(rl.rlim_cur / 1024) + " KiB");
-  rep.detail = "mlockall(MCL_CURRENT|MCL_FUTURE) refused: " + errno_text(err);
-  if (err == ENOMEM || err == EPERM) {
-    rep.detail += "; RLIMIT_MEMLOCK is " + limit + " and the process maps " +
-                  std::to_string(proc_status_kib("VmSize")) +
-                  " KiB: raise the limit (ulimit -l, limits.conf memlock, systemd LimitMEMLOCK=) or grant "
-                  "CAP_IPC_LOCK; running unlocked (page faults possible in real-time threads)";
-  }
-  return rep;
-}
-
-void unlock_process_memory() noexcept { ::munlockall(); }
 
 }  // namespace vio::rt

@@ -4,6 +4,7 @@
 #include <linux/capability.h>
 #include <pthread.h>
 #include <sched.h>
+#include <sys/mman.h>
 #include <sys/resource.h>
 #include <sys/syscall.h>
 #include <sys/wait.h>
@@ -15,6 +16,7 @@
 #include <cstring>
 #include <string>
 #include <thread>
+#include <vector>
 
 #include "rt_test_support.hpp"
 
@@ -325,6 +327,115 @@ TEST(MemoryLock, RefusalNamesTheLimit) {
     EXPECT_TRUE(contains(detail, "RLIMIT_MEMLOCK is 64 KiB")) << detail;
     EXPECT_TRUE(contains(detail, "CAP_IPC_LOCK")) << detail;
   }
+}
+
+// The stack size the calling thread got, in KiB (pthread_getattr_np).
+std::size_t own_stack_kib() {
+  pthread_attr_t attr;
+  if (::pthread_getattr_np(::pthread_self(), &attr) != 0) return 0;
+  void* lo = nullptr;
+  std::size_t size = 0;
+  ::pthread_attr_getstack(&attr, &lo, &size);
+  ::pthread_attr_destroy(&attr);
+  return size / 1024;
+}
+
+TEST(RtThread, StackSizeIsApplied) {
+  std::atomic<std::size_t> got{0};
+  RtThread t({.name = "sized", .prefault_stack_kib = 64, .stack_kib = 300}, [&] { got = own_stack_kib(); });
+  t.join();
+  EXPECT_TRUE(t.report().stack_size.ok()) << t.report().stack_size.detail;
+  EXPECT_TRUE(t.report().stack_prefault.ok()) << t.report().stack_prefault.detail;
+  // 300 KiB rounded up to whole pages; glibc may add its guard page.
+  EXPECT_GE(got.load(), 300U);
+  EXPECT_LE(got.load(), 300U + 64U);
+  EXPECT_TRUE(contains(t.report().to_string(), "stack 300 KiB ok")) << t.report().to_string();
+}
+
+TEST(RtThread, TooSmallStackIsReportedAndTheThreadRunsOnTheDefault) {
+  std::atomic<bool> ran{false};
+  std::atomic<std::size_t> got{0};
+  RtThread t({.name = "tiny", .stack_kib = 1}, [&] {
+    got = own_stack_kib();
+    ran = true;
+  });
+  t.join();
+  EXPECT_TRUE(ran.load());
+  EXPECT_TRUE(t.report().stack_size.failed());
+  EXPECT_FALSE(t.report().all_ok());
+  EXPECT_TRUE(contains(t.report().stack_size.detail, "minimum")) << t.report().stack_size.detail;
+  EXPECT_EQ(got.load(), vio::rt::default_thread_stack_kib());
+}
+
+TEST(RtThread, PrefaultLargerThanTheStackIsRefused) {
+  RtThread t({.name = "small", .prefault_stack_kib = 512, .stack_kib = 256}, [] {});
+  t.join();
+  EXPECT_TRUE(t.report().stack_size.ok());
+  EXPECT_TRUE(t.report().stack_prefault.failed()) << t.report().stack_prefault.detail;
+}
+
+TEST(ProcessMemory, DefaultThreadStackAppliesToStdThread) {
+  const std::size_t before = vio::rt::default_thread_stack_kib();
+  ASSERT_GT(before, 0U);
+  ASSERT_EQ(vio::rt::set_default_thread_stack_kib(384), "");
+  EXPECT_EQ(vio::rt::default_thread_stack_kib(), 384U);
+  std::size_t got = 0;
+  std::thread([&] { got = own_stack_kib(); }).join();
+  EXPECT_GE(got, 384U);
+  EXPECT_LE(got, 384U + 64U);
+  // RtThread without a size takes the default too.
+  std::atomic<std::size_t> rt_got{0};
+  RtThread t({.name = "dflt"}, [&] { rt_got = own_stack_kib(); });
+  t.join();
+  EXPECT_FALSE(t.report().stack_size.requested());
+  EXPECT_EQ(rt_got.load(), got);
+  EXPECT_FALSE(vio::rt::set_default_thread_stack_kib(1).empty());  // below PTHREAD_STACK_MIN
+  ASSERT_EQ(vio::rt::set_default_thread_stack_kib(before), "");
+}
+
+TEST(ProcessMemory, MallocArenaMax) {
+  EXPECT_EQ(vio::rt::set_malloc_arena_max(4), "");
+  EXPECT_FALSE(vio::rt::set_malloc_arena_max(0).empty());
+}
+
+// Naming libstdc++ (which the executable also needs directly) makes it, and nothing the executable
+// needs by another path, lock on first touch; every other mapping is read in and locked.
+TEST(MemoryLock, OnFaultObjectsAreLockedOnFirstTouchOnly) {
+  const vio::rt::MemoryLockReport rep = vio::rt::lock_process_memory({.on_fault_objects = {"libstdc++"}});
+  std::printf("%s\n", rep.detail.c_str());
+  EXPECT_FALSE(rep.detail.empty());
+  if (vio::rt::test::kTsan || vio::rt::test::kAsan) {
+    EXPECT_FALSE(rep.ok);
+    EXPECT_TRUE(contains(rep.detail, "sanitizer")) << rep.detail;
+  } else if (thread_has_effective_cap(CAP_IPC_LOCK)) {
+    ASSERT_TRUE(rep.ok) << rep.detail;
+    EXPECT_GT(rep.locked_kib, 0U);
+    EXPECT_EQ(rep.on_fault_object_count, 1U) << rep.detail;
+    EXPECT_GT(rep.on_fault_kib, 0U);
+    EXPECT_TRUE(contains(rep.detail, "libstdc++")) << rep.detail;
+    // A mapping made afterwards is read in at once (MCL_FUTURE, not on fault).
+    const std::size_t n = 4u << 20;
+    void* p = ::mmap(nullptr, n, PROT_READ | PROT_WRITE, MAP_PRIVATE | MAP_ANONYMOUS, -1, 0);
+    ASSERT_NE(p, MAP_FAILED);
+    std::vector<unsigned char> resident((n + 4095) / 4096);
+    ASSERT_EQ(::mincore(p, n, resident.data()), 0);
+    std::size_t in = 0;
+    for (const unsigned char r : resident) in += (r & 1U);
+    EXPECT_EQ(in, resident.size());
+    ::munmap(p, n);
+  } else {
+    EXPECT_TRUE(rep.ok || contains(rep.detail, "RLIMIT_MEMLOCK")) << rep.detail;
+  }
+  vio::rt::unlock_process_memory();
+}
+
+TEST(MemoryLock, UnknownOnFaultObjectLocksEverything) {
+  const vio::rt::MemoryLockReport rep = vio::rt::lock_process_memory({.on_fault_objects = {"libno-such-object"}});
+  EXPECT_EQ(rep.on_fault_object_count, 0U);
+  if (rep.ok) {
+    EXPECT_TRUE(contains(rep.detail, "MCL_CURRENT|MCL_FUTURE")) << rep.detail;
+  }
+  vio::rt::unlock_process_memory();
 }
 
 }  // namespace

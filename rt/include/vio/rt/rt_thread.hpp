@@ -1,17 +1,21 @@
 #pragma once
-// RtThread: a std::thread set up for real-time work, and process-wide memory locking.
+// RtThread: a thread set up for real-time work (process-wide memory locking: process_memory.hpp).
 //
-// Every real-time request (name, CPU affinity, SCHED_FIFO priority, pre-faulted stack) is applied
-// by the new thread to itself before the body runs, and each one's outcome, success or a precise
+// The stack size is set when the thread is created (pthread_attr_setstacksize); every other
+// real-time request (name, CPU affinity, SCHED_FIFO priority, pre-faulted stack) is applied by the
+// new thread to itself before the body runs, and each one's outcome, success or a precise
 // reason for refusal, is recorded in an RtThreadReport. A refused request never stops the thread: it
 // runs degraded (e.g. SCHED_OTHER, unpinned), and the caller decides whether to log, warn or abort.
 // The constructor returns once the setup is done, so report() is complete when it returns.
 //
-//   vio::rt::RtThread imu({.name = "imu", .fifo_priority = 80, .cpu = 1, .prefault_stack_kib = 256},
+//   vio::rt::RtThread imu({.name = "imu", .fifo_priority = 80, .cpu = 1, .prefault_stack_kib = 64,
+//                          .stack_kib = 256},
 //                         [&](vio::rt::StopToken stop) { while (!stop.stop_requested()) { ... } });
 //   log(imu.report().to_string());
 //
 // Construction allocates (std::function, the shared state); the body itself need not.
+#include <pthread.h>
+
 #include <atomic>
 #include <cstddef>
 #include <cstdint>
@@ -22,6 +26,9 @@
 #include <type_traits>
 #include <utility>
 
+// lock_process_memory() lived here first; kept visible for the callers that include this header.
+#include "vio/rt/process_memory.hpp"
+
 namespace vio::rt {
 
 struct RtThreadConfig {
@@ -29,6 +36,11 @@ struct RtThreadConfig {
   int fifo_priority = 0;               // 1..99: SCHED_FIFO at that priority; 0: leave SCHED_OTHER
   int cpu = -1;                        // pin to this CPU index; -1: any CPU
   std::size_t prefault_stack_kib = 0;  // touch this much stack before the body runs; 0: none
+  // Size of the thread's stack. Under mlockall(MCL_FUTURE) the whole stack is resident and locked
+  // from the start, so a real-time thread asks for what it uses (plus headroom), not glibc's
+  // default of RLIMIT_STACK (8 MiB). 0: the process default (ulimit -s, or what
+  // set_default_thread_stack_kib() set). Rounded up to whole pages; at least PTHREAD_STACK_MIN.
+  std::size_t stack_kib = 0;
 };
 
 // Outcome of one request.
@@ -49,13 +61,15 @@ struct RtThreadReport {
   RequestOutcome affinity;
   RequestOutcome priority;
   RequestOutcome stack_prefault;
+  RequestOutcome stack_size;
 
   // True when no request failed (requests not made count as fine).
   bool all_ok() const noexcept {
-    return !name_request.failed() && !affinity.failed() && !priority.failed() && !stack_prefault.failed();
+    return !name_request.failed() && !affinity.failed() && !priority.failed() && !stack_prefault.failed() &&
+           !stack_size.failed();
   }
   // One line, e.g. "rt thread 'imu' (tid 4242): name ok; affinity cpu 1 ok; SCHED_FIFO 80 refused:
-  // EPERM (...); stack 256 KiB pre-faulted".
+  // EPERM (...); stack pre-fault of 64 KiB done; stack 256 KiB ok".
   std::string to_string() const;
 };
 
@@ -73,7 +87,8 @@ class StopToken {
 class RtThread {
  public:
   RtThread() noexcept;  // no thread
-  // `body` is callable as body(StopToken) or body().
+  // `body` is callable as body(StopToken) or body(). Throws std::system_error when no thread can
+  // be created (as std::thread does).
   template <class F>
   RtThread(RtThreadConfig config, F&& body) : RtThread() {
     if constexpr (std::is_invocable_v<F&, StopToken>) {
@@ -93,32 +108,20 @@ class RtThread {
   void request_stop() noexcept;
   bool stop_requested() const noexcept;
   StopToken stop_token() const noexcept;
-  bool joinable() const noexcept { return thread_.joinable(); }
+  bool joinable() const noexcept { return joinable_; }
   void join();
-  std::thread::native_handle_type native_handle() { return thread_.native_handle(); }
+  pthread_t native_handle() const noexcept { return thread_; }
 
  private:
   struct State;
+  struct Launch;
   void start(RtThreadConfig config, std::function<void(StopToken)> body);
+  static void* thread_main(void* launch) noexcept;
 
   std::unique_ptr<State> state_;
-  std::thread thread_;
+  // A pthread rather than a std::thread: std::thread cannot be given a stack size.
+  pthread_t thread_{};
+  bool joinable_ = false;
 };
-
-// ---- process level -------------------------------------------------------------------------------
-
-struct MemoryLockReport {
-  bool ok = false;           // memory is locked now
-  std::string detail;        // what happened, or why not
-  std::uint64_t locked_kib = 0;  // VmLck from /proc/self/status after the call
-};
-
-// mlockall(MCL_CURRENT | MCL_FUTURE): keeps every present and future page resident, so a real-time
-// thread never takes a major page fault. Never fatal: on refusal the report says why (RLIMIT_MEMLOCK,
-// CAP_IPC_LOCK) and the process goes on unlocked. Note that sanitizer runtimes (ASan, TSan)
-// intercept mlockall as a no-op; the report detects that (success but VmLck 0) and says so.
-MemoryLockReport lock_process_memory();
-// munlockall(); for tests and orderly shutdown.
-void unlock_process_memory() noexcept;
 
 }  // namespace vio::rt
