@@ -17,8 +17,7 @@ SensorPipelineConfig pipeline_config(const FirmwareConfig& config, bool fifo) {
   apply(p.camera_thread, config.threads.camera);
   apply(p.estimator_thread, config.threads.estimator);
   apply(p.publisher_thread, config.threads.publisher);
-  // threads.frontend is for the visual front end's own thread; today the front end runs inside the
-  // estimator stage, on the estimator thread.
+  apply(p.frontend_thread, config.threads.frontend);  // used when the estimator has a front-end stage
   return p;
 }
 

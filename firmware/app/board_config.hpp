@@ -10,10 +10,6 @@
 
 namespace vio::firmware {
 
-// Stack sizes of the pipeline threads (the whole stack is locked; see pipeline_config()).
-inline constexpr std::size_t kReaderStackKib = 256;   // IMU, camera readers, publisher
-inline constexpr std::size_t kVisionStackKib = 1024;  // estimator, front end (OpenCV, the smoother)
-
 // Thread CPUs and SCHED_FIFO priorities from threads.*, and the threads' stack sizes. fifo = false leaves every thread
 // SCHED_OTHER (a replay at maximum speed never idles, and FIFO threads would starve the machine);
 // the CPUs still apply.

@@ -17,6 +17,7 @@
 #include "cli_options.hpp"
 #include "exit_codes.hpp"
 #include "live_sources.hpp"
+#include "process_memory_setup.hpp"
 #include "recording_layout.hpp"
 #include "replay_sources.hpp"
 #include "run_stats.hpp"
@@ -48,6 +49,9 @@ int check_config(const std::string& file) {
 int run(const vio::firmware::CliOptions& opt) {
   using namespace vio;
   using firmware::kExitInput;
+  // Before any thread exists (thread stacks, malloc arenas, OpenCV's worker pool): they decide how
+  // much memory the lock below holds.
+  const std::vector<std::string> memory_warnings = firmware::prepare_process_memory();
   // The configuration first: an invalid one exits before any device or the dataset is opened.
   firmware::FirmwareConfig cfg;
   if (!opt.config_file.empty()) {
@@ -79,8 +83,11 @@ int run(const vio::firmware::CliOptions& opt) {
   }
   firmware::SensorSources& sources = *built.sources;
   const core::ImuNoise& noise = sources.calibration().imu;
-  const rt::MemoryLockReport mem = rt::lock_process_memory();
-  if (!quiet && !mem.ok) std::fprintf(stderr, "vio-firmware: warning: %s\n", mem.detail.c_str());
+  const rt::MemoryLockReport mem = firmware::lock_firmware_memory();
+  if (!quiet) {
+    for (const auto& w : memory_warnings) std::fprintf(stderr, "vio-firmware: warning: %s\n", w.c_str());
+    if (!mem.ok) std::fprintf(stderr, "vio-firmware: warning: %s\n", mem.detail.c_str());
+  }
 
   firmware::TumWriter trajectory(opt.trajectory_out);
   if (!opt.trajectory_out.empty() && !trajectory.ok()) {
@@ -130,6 +137,7 @@ int run(const vio::firmware::CliOptions& opt) {
   firmware::SensorPipelineConfig config = firmware::pipeline_config(cfg, sources.paced());
   config.lossless = sources.lossless();  // a replay at max speed must not lose anything
   config.tap = recorder.get();
+  config.frame_stage = &estimator.front_end_stage();  // the front end on its own thread (threads.frontend)
   firmware::SensorPipeline pipeline(sources.imu(), sources.camera(), estimator, config, &publisher);
 
   const std::int64_t t0 = rt::monotonic_now_ns();
@@ -153,6 +161,7 @@ int run(const vio::firmware::CliOptions& opt) {
     s.pipeline = pipeline.stats();
     s.frame_processing_ns = pipeline.frame_processing_ns().summary();
     s.frame_cpu_ns = pipeline.frame_cpu_ns().summary();
+    s.frontend_ns = pipeline.frame_stage_ns().summary();
     s.frame_handoff_ns = pipeline.frame_handoff_ns().summary();
     s.imu_to_can_ns = publisher.imu_to_can_ns().summary();
     s.publisher = publisher.stats();

@@ -73,6 +73,7 @@ std::string to_json(const RunStats& s) {
   o << "  \"latency_imu_to_can_us\": " << percentiles(s.imu_to_can_ns, 1e3) << ",\n";
   o << "  \"frame_processing_ms\": " << percentiles(s.frame_processing_ns, 1e6) << ",\n";
   o << "  \"frame_cpu_ms\": " << percentiles(s.frame_cpu_ns, 1e6) << ",\n";
+  o << "  \"frontend_ms\": " << percentiles(s.frontend_ns, 1e6) << ",\n";
   o << "  \"frame_handoff_ms\": " << percentiles(s.frame_handoff_ns, 1e6) << ",\n";
   o << "  \"cpu_s\": {\"total\": " << num(s.cpu_total_s);
   for (const auto& t : p.thread_cpu) o << ", \"" << escape(t.name) << "\": " << num(t.cpu_s);

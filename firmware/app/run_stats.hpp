@@ -17,6 +17,7 @@ struct RunStats {
   SensorPipelineStats pipeline;
   rt::LatencyHistogram::Summary frame_processing_ns;
   rt::LatencyHistogram::Summary frame_cpu_ns;
+  rt::LatencyHistogram::Summary frontend_ns;  // the front end's part of frame_processing_ns
   rt::LatencyHistogram::Summary frame_handoff_ns;
   rt::LatencyHistogram::Summary imu_to_can_ns;
   PosePublisherStats publisher;

@@ -72,6 +72,8 @@ inline FaultReplay replay_faulty(const fs::path& dir, SampleSink& estimator, rt:
   PosePublisher publisher(state, noise, o.bus, PoseCanConfig{}, false, o.imu_range);
   SensorPipelineConfig config;
   config.lossless = o.speed == drivers::ReplayClockOptions::kMaxSpeed;  // max speed: nothing may be lost
+  // The visual front end on its own thread, as vio-firmware runs it.
+  if (auto* vi = dynamic_cast<VisualInertialEstimator*>(&estimator)) config.frame_stage = &vi->front_end_stage();
   SensorPipeline pipeline(imu, camera, estimator, config, &publisher);
   EXPECT_EQ(pipeline.start(), "");
   const std::int64_t give_up = rt::monotonic_now_ns() + static_cast<std::int64_t>(o.give_up_s * 1e9);

@@ -152,4 +152,124 @@ TEST(SensorPipeline, SlowConsumerDropsAreCountedNotLost) {
   EXPECT_EQ(st.imu_processed, 100U);
 }
 
+// A frame stage that records, into its result slot, the frame's time and the newest IMU sample it
+// had when it processed the frame (allocation-free).
+class RecordingStage final : public vio::firmware::FrameStage {
+ public:
+  struct Result {
+    std::int64_t frame_t_ns = 0;
+    std::int64_t imu_t_ns = INT64_MIN;
+  };
+  std::size_t slot_count() const noexcept override { return results_.size(); }
+  void on_imu(const vio::hal::ImuSample& s) noexcept override { last_imu_t_ns_ = s.t_ns; }
+  void process(const vio::hal::Frame& f, std::size_t slot) noexcept override {
+    results_[slot] = {f.info.t_ns, last_imu_t_ns_};
+    if (delay_ns > 0) vio::rt::sleep_for_ns(delay_ns);
+  }
+  const Result& result(std::size_t slot) const { return results_[slot]; }
+  std::int64_t delay_ns = 0;
+
+ private:
+  std::array<Result, 3> results_{};
+  std::int64_t last_imu_t_ns_ = INT64_MIN;
+};
+
+// The estimator side of a staged pipeline: checks each result against its slot and its IMU cover.
+class StagedSink final : public vio::firmware::SampleSink {
+ public:
+  explicit StagedSink(const RecordingStage& stage) : stage_(stage) {}
+  void on_imu(const vio::hal::ImuSample& s) noexcept override {
+    if (s.t_ns <= last_imu_t_ns_) ++bad;
+    last_imu_t_ns_ = s.t_ns;
+  }
+  void on_frame(const vio::hal::Frame&) noexcept override { ++frames_direct; }
+  void on_frame_result(std::int64_t t_ns, std::size_t slot) noexcept override {
+    const RecordingStage::Result& r = stage_.result(slot);
+    if (r.frame_t_ns != t_ns || t_ns <= last_frame_t_ns_) ++bad;
+    if (r.imu_t_ns < t_ns) ++stage_uncovered;   // the stage ran before its IMU covered the frame
+    if (last_imu_t_ns_ < t_ns) ++sink_uncovered;
+    // The estimator holds its IMU at a frame the front end has not handed on yet (a sink never
+    // runs ahead of frames in processing): no sample newer than the next 5 ms step may be in.
+    if (last_imu_t_ns_ > t_ns + 5'000'000) ++ran_ahead;
+    last_frame_t_ns_ = t_ns;
+    ++results;
+  }
+  std::uint64_t results = 0, frames_direct = 0, bad = 0, stage_uncovered = 0, sink_uncovered = 0, ran_ahead = 0;
+
+ private:
+  const RecordingStage& stage_;
+  std::int64_t last_imu_t_ns_ = INT64_MIN;
+  std::int64_t last_frame_t_ns_ = INT64_MIN;
+};
+
+TEST(SensorPipeline, FrameStageRunsOnItsOwnThreadBetweenCameraAndEstimator) {
+  ASSERT_TRUE(vio::rt::alloc_guard::replacement_active());
+  MonotonicTestClock clock;
+  const std::int64_t t0 = clock.now_ns() + 500'000'000;
+  vio::drivers::FakeImu imu(clock, vio::drivers::FakeImu::stationary(t0, 5'000'000, 200));  // 1 s, 200 Hz
+  vio::drivers::FakeCameraConfig cc;
+  for (int k = 0; k < 20; ++k) cc.schedule_t_ns.push_back(t0 + 2'500'000 + k * 50'000'000LL);  // 20 Hz
+  cc.latency_ns = 3'000'000;
+  vio::drivers::FakeCamera camera(clock, cc);
+  RecordingStage stage;
+  stage.delay_ns = 10'000'000;  // the front end's work: the estimator must wait for it, not pass it
+  StagedSink sink(stage);
+  SensorPipelineConfig config;
+  config.frame_stage = &stage;
+  config.steady_state_hook = &mark_rt_section;
+  vio::rt::alloc_guard::reset_rt_section_counters();
+  SensorPipeline pipeline(imu, camera, sink, config);
+  ASSERT_EQ(pipeline.start(), "");
+  bool saw_frontend = false;
+  for (const auto& t : pipeline.progress()) saw_frontend |= t.name == "vio-frontend";
+  run_until_finished(pipeline, 30'000'000'000);
+  ASSERT_TRUE(pipeline.finished());
+  pipeline.stop();
+
+  const auto st = pipeline.stats();
+  EXPECT_TRUE(saw_frontend) << "the watchdog's progress list must include the front-end thread";
+  EXPECT_EQ(st.imu_processed, 200U);
+  EXPECT_EQ(st.frames_processed + st.frames_dropped, 20U);
+  EXPECT_GE(st.frames_processed, 15U);
+  EXPECT_EQ(sink.results, st.frames_processed);
+  EXPECT_EQ(sink.frames_direct, 0U) << "with a stage, frames reach the sink only as results";
+  EXPECT_EQ(sink.bad, 0U) << "a result out of order or not matching its slot";
+  EXPECT_EQ(sink.stage_uncovered, 0U);
+  EXPECT_EQ(sink.sink_uncovered, 0U);
+  EXPECT_EQ(sink.ran_ahead, 0U);
+  EXPECT_EQ(pipeline.frame_stage_ns().summary().count, st.frames_processed);
+  EXPECT_GE(pipeline.frame_stage_ns().summary().p50, 10'000'000);
+  bool cpu_listed = false;
+  for (const auto& t : st.thread_cpu) cpu_listed |= t.name == "vio-frontend";
+  EXPECT_TRUE(cpu_listed);
+  EXPECT_EQ(vio::rt::alloc_guard::rt_section_allocations(), 0U)
+      << "a pipeline thread allocated in its steady-state loop";
+}
+
+TEST(SensorPipeline, SlowFrameStageDropsAreCountedNotLost) {
+  MonotonicTestClock clock;
+  const std::int64_t t0 = clock.now_ns() + 500'000'000;
+  vio::drivers::FakeImu imu(clock, vio::drivers::FakeImu::stationary(t0, 5'000'000, 100));
+  vio::drivers::FakeCameraConfig cc;
+  for (int k = 0; k < 100; ++k) cc.schedule_t_ns.push_back(t0 + k * 5'000'000LL);  // 200 Hz frames
+  cc.buffer_count = 64;
+  vio::drivers::FakeCamera camera(clock, cc);
+  RecordingStage stage;
+  stage.delay_ns = 20'000'000;
+  StagedSink sink(stage);
+  SensorPipelineConfig config;
+  config.frame_stage = &stage;
+  SensorPipeline pipeline(imu, camera, sink, config);
+  ASSERT_EQ(pipeline.start(), "");
+  run_until_finished(pipeline, 60'000'000'000);
+  ASSERT_TRUE(pipeline.finished());
+  pipeline.stop();
+  const auto st = pipeline.stats();
+  EXPECT_EQ(st.frames_processed + st.frames_dropped, 100U);
+  EXPECT_GT(st.frames_dropped, 0U) << "a 4x too slow front end must cause counted drops";
+  EXPECT_EQ(sink.results, st.frames_processed);
+  EXPECT_EQ(sink.bad, 0U);
+  EXPECT_EQ(st.imu_processed, 100U);
+}
+
 }  // namespace

@@ -72,6 +72,8 @@ inline ReplayResult replay(const fs::path& dir, SampleSink& estimator, rt::Lates
   PosePublisher publisher(state, noise, nullptr, PoseCanConfig{});
   SensorPipelineConfig config;
   config.lossless = true;
+  // The visual front end on its own thread, as vio-firmware runs it.
+  if (auto* vi = dynamic_cast<VisualInertialEstimator*>(&estimator)) config.frame_stage = &vi->front_end_stage();
   SensorPipeline pipeline(imu, camera, estimator, config, &publisher);
   EXPECT_EQ(pipeline.start(), "");
   const std::int64_t give_up = rt::monotonic_now_ns() + 600'000 * kMs;

@@ -1,10 +1,6 @@
 #include "vio/firmware/visual_inertial_estimator.hpp"
 
-#include <cmath>
-#include <exception>
-
 #include <Eigen/Geometry>
-#include <opencv2/core.hpp>
 
 #include "vio/core/imu/tilt.hpp"
 #include "vio/firmware/inertial_only_estimator.hpp"  // make_snapshot
@@ -31,13 +27,6 @@ core::ImuMeasurement to_measurement(const hal::ImuSample& s) {
 // Publish every this many IMU samples while dead-reckoning (the publisher propagates in between).
 constexpr int kDeadReckoningPublishEvery = 4;
 
-
-core::FrontEnd make_front_end(const core::FrontEndConfig& config, const core::CameraCalibration& cam0,
-                              const core::CameraCalibration* cam1) {
-  if (cam1 == nullptr) return core::FrontEnd(config, cam0);
-  return core::FrontEnd(config, core::StereoRig{cam0, *cam1});
-}
-
 }  // namespace
 
 VisualInertialEstimator::VisualInertialEstimator(const VisualInertialEstimatorConfig& config, const core::ImuNoise& noise,
@@ -49,11 +38,9 @@ VisualInertialEstimator::VisualInertialEstimator(const VisualInertialEstimatorCo
       stereo_(cam1 != nullptr),
       out_(out),
       initializer_(with_gauge(config.static_init), noise),
-      front_end_(make_front_end(config.front_end, cam0, cam1)),
       smoother_(config.smoother, noise, cam0, cam1),
-      dead_reckoning_(smoother_.effective_noise()) {
-  tracked_.features.reserve(2 * config.front_end.detector.max_features + 16);
-}
+      front_end_(config.front_end, noise, cam0, cam1, out),
+      dead_reckoning_(smoother_.effective_noise()) {}
 
 VisualInertialEstimator::~VisualInertialEstimator() = default;
 
@@ -132,6 +119,7 @@ bool VisualInertialEstimator::diverged(const core::WindowState& x) const {
 }
 
 void VisualInertialEstimator::on_imu(const hal::ImuSample& sample) noexcept {
+  if (!front_end_threaded_) front_end_.on_imu(sample);
   const core::ImuMeasurement m = to_measurement(sample);
   if (config_.imu_range.saturated(m)) {
     // Not a measurement: left out, so the smoother sees a hole it will not bridge. The output says
@@ -191,14 +179,21 @@ void VisualInertialEstimator::publish_dead_reckoning() {
 }
 
 void VisualInertialEstimator::on_frame(const hal::Frame& frame) noexcept {
+  front_end_.process(frame, 0);
+  use(front_end_.result(0));
+}
+
+void VisualInertialEstimator::on_frame_result(std::int64_t /*t_ns*/, std::size_t slot) noexcept {
+  use(front_end_.result(slot));
+}
+
+void VisualInertialEstimator::use(const FrontEndResult& r) noexcept {
   frames_seen_.fetch_add(1, std::memory_order_relaxed);
-  if (!started_ || frame.info.format != hal::PixelFormat::grey8 || frame.data == nullptr ||
-      frame.size_bytes < static_cast<std::size_t>(frame.info.stride_bytes) * frame.info.height) {
+  if (!started_ || r.verdict == FrontEndVerdict::rejected) {
     frames_rejected_.fetch_add(1, std::memory_order_relaxed);
     return;
   }
-  if (frozen_.is_repeat(frame.data, static_cast<int>(frame.info.width), static_cast<int>(frame.info.height),
-                        frame.info.stride_bytes)) {
+  if (r.verdict == FrontEndVerdict::frozen) {
     // The same image again: no visual information, and tracking it would claim the robot stands
     // still. Dead-reckon from the last smoothed state at once, flagged inertial_only.
     frames_frozen_.fetch_add(1, std::memory_order_relaxed);
@@ -208,34 +203,8 @@ void VisualInertialEstimator::on_frame(const hal::Frame& frame) noexcept {
     }
     return;
   }
-  // A header over the driver's buffer: no copy. The front end only reads it.
-  const cv::Mat img(static_cast<int>(frame.info.height), static_cast<int>(frame.info.width), CV_8UC1,
-                    const_cast<std::uint8_t*>(frame.data), frame.info.stride_bytes);
-  const std::int64_t t_imu = frame.info.t_ns + static_cast<std::int64_t>(std::llround(cam0_.td_s * 1e9));
-  Eigen::Matrix3d R_c1_c0 = Eigen::Matrix3d::Identity();
-  if (have_prev_frame_) {
-    const Eigen::Matrix3d R_i0_i1 = smoother_.gyro_rotation(t_prev_frame_imu_ns_, t_imu);
-    const Eigen::Matrix3d R_i_c = cam0_.T_i_c.linear();
-    R_c1_c0 = R_i_c.transpose() * R_i0_i1.transpose() * R_i_c;
-  }
-  // The second view of a stereo frame, also without a copy.
-  const bool two_views = stereo_ && frame.info.views == 2 &&
-                         frame.size_bytes >= static_cast<std::size_t>(frame.info.view_offset_bytes) +
-                                                 static_cast<std::size_t>(frame.info.stride_bytes) * frame.info.height;
-  const cv::Mat img1 = two_views ? cv::Mat(static_cast<int>(frame.info.height), static_cast<int>(frame.info.width), CV_8UC1,
-                                           const_cast<std::uint8_t*>(frame.data) + frame.info.view_offset_bytes,
-                                           frame.info.stride_bytes)
-                                 : cv::Mat();
-  try {
-    front_end_.process(frame.info.t_ns, img, two_views ? &img1 : nullptr, R_c1_c0, tracked_);
-  } catch (const std::exception&) {
-    frames_rejected_.fetch_add(1, std::memory_order_relaxed);  // wrong size or time going backwards
-    return;
-  }
-  have_prev_frame_ = true;
-  t_prev_frame_imu_ns_ = t_imu;
-
-  core::SmootherUpdate u = smoother_.add_frame(tracked_);
+  const core::TrackedFrame& tracked = r.tracked;
+  core::SmootherUpdate u = smoother_.add_frame(tracked);
   if ((u.rejection == core::FrameRejection::kImuGap || u.rejection == core::FrameRejection::kImuNotCovering) &&
       t_last_imu_ns_ >= u.t_ns) {
     // The IMU has reached past this frame, across a hole longer than the smoother bridges (or than
@@ -243,7 +212,7 @@ void VisualInertialEstimator::on_frame(const hal::Frame& frame) noexcept {
     // sample, at or after this frame, so the restarted window begins with the next frame. While the
     // IMU has not reached the frame yet (inside the hole) the frame is just not used.
     restart_after_imu_break();
-    u = smoother_.add_frame(tracked_);
+    u = smoother_.add_frame(tracked);
   }
   last_update_ = u;
   if (u.rejection != core::FrameRejection::kNone) {
@@ -256,7 +225,7 @@ void VisualInertialEstimator::on_frame(const hal::Frame& frame) noexcept {
   if (diverged(x)) {
     restart_from(last_good_, true);
     publish(last_good_.nav, last_good_.bias, smoother_.newest_covariance(), EstimatorStatus::lost,
-            static_cast<std::uint32_t>(tracked_.features.size()), 0);
+            static_cast<std::uint32_t>(tracked.features.size()), 0);
     return;
   }
   last_good_ = x;
@@ -264,7 +233,7 @@ void VisualInertialEstimator::on_frame(const hal::Frame& frame) noexcept {
   t_last_frame_state_ns_ = x.nav.t_ns;
   const EstimatorStatus status =
       u.observed_landmarks >= config_.min_tracking_landmarks ? EstimatorStatus::tracking : EstimatorStatus::inertial_only;
-  publish(x.nav, x.bias, smoother_.newest_covariance(), status, static_cast<std::uint32_t>(tracked_.features.size()),
+  publish(x.nav, x.bias, smoother_.newest_covariance(), status, static_cast<std::uint32_t>(tracked.features.size()),
           static_cast<std::uint32_t>(u.observed_landmarks));
 }
 

@@ -1,5 +1,6 @@
 #include "vio/firmware/sensor_pipeline.hpp"
 
+#include <algorithm>
 #include <array>
 #include <span>
 #include <utility>
@@ -32,12 +33,26 @@ struct QueuedImu {
   std::int64_t read_mono_ns = 0;
 };
 
+// A frame stage's result on its way to the estimator.
+struct QueuedResult {
+  std::int64_t t_ns = 0;             // the frame's time stamp
+  std::uint32_t slot = 0;            // the stage's result slot
+  std::int64_t stage_wall_ns = 0;    // time the stage spent on it
+  std::int64_t stage_cpu_ns = 0;
+};
+// Holds every slot there can be, so handing a result on never waits.
+constexpr std::size_t kResultRingSize = 2 * FrameStage::kMaxSlots;
+
 }  // namespace
 
 struct SensorPipeline::Rings {
   rt::SpscRing<hal::ImuSample, kImuRingSize> imu;
   rt::SpscRing<QueuedFrame, kFrameRingSize> frames;
   rt::SpscRing<QueuedImu, kImuRingSize> publish;
+  // Only with a frame stage: its own copy of the IMU, its results, and the slots given back.
+  rt::SpscRing<hal::ImuSample, kImuRingSize> stage_imu;
+  rt::SpscRing<QueuedResult, kResultRingSize> results;
+  rt::SpscRing<std::uint32_t, kResultRingSize> free_slots;
 };
 
 SensorPipeline::SensorPipeline(hal::Imu& imu, hal::Camera& camera, SampleSink& sink, SensorPipelineConfig config,
@@ -56,9 +71,24 @@ std::string SensorPipeline::start() {
   // Threads first, drivers second: a thread's start-up (creation, stack pre-fault, locking its
   // memory) takes milliseconds, and samples that fall due meanwhile would open every run with a
   // latency spike. The threads wait at a barrier until the drivers run.
-  const std::size_t n_threads = publisher_ != nullptr ? 4 : 3;
+  FrameStage* const stage = config_.frame_stage;
+  if (stage != nullptr) {
+    const std::size_t slots = stage->slot_count();
+    if (slots == 0 || slots > FrameStage::kMaxSlots) {
+      return "frame stage has " + std::to_string(slots) + " result slots, expected 1.." +
+             std::to_string(FrameStage::kMaxSlots);
+    }
+    // Before the threads exist: their start happens after these pushes.
+    for (std::uint32_t k = 0; k < slots; ++k) rings_->free_slots.try_push(k);
+  } else {
+    frontend_done_.store(true, std::memory_order_release);
+  }
+  const std::size_t n_threads = (publisher_ != nullptr ? 4 : 3) + (stage != nullptr ? 1 : 0);
   threads_.reserve(n_threads);
   threads_.emplace_back(config_.estimator_thread, [this](rt::StopToken t) { estimator_main(t); });
+  if (stage != nullptr) {
+    threads_.emplace_back(config_.frontend_thread, [this](rt::StopToken t) { frontend_main(t); });
+  }
   if (publisher_ != nullptr) {
     threads_.emplace_back(config_.publisher_thread, [this](rt::StopToken t) { publisher_main(t); });
   } else {
@@ -187,6 +217,7 @@ void SensorPipeline::imu_main(rt::StopToken stop) {
       // The publisher first: it is the latency-critical consumer.
       if (publisher_ != nullptr) push_or_count(rings_->publish, QueuedImu{batch[k], read_mono_ns}, imu_publish_dropped_, stop);
       push_or_count(rings_->imu, batch[k], imu_ring_dropped_, stop);
+      if (config_.frame_stage != nullptr) push_or_count(rings_->stage_imu, batch[k], imu_ring_dropped_, stop);
     }
   }
   imu_done_.store(true, std::memory_order_release);
@@ -223,6 +254,65 @@ void SensorPipeline::camera_main(rt::StopToken stop) {
   cpu_ns_[2].store(rt::thread_cpu_time_ns(), std::memory_order_relaxed);
 }
 
+// The front end's thread: the same merge as the estimator's (a frame once the IMU covers it), with
+// the stage in place of the sink; the frame waits while every result slot is still at the estimator.
+void SensorPipeline::frontend_main(rt::StopToken stop) {
+  FrameStage& stage = *config_.frame_stage;
+  std::int64_t last_imu_t_ns = INT64_MIN;
+  std::int64_t last_frame_t_ns = INT64_MIN;
+  if (!wait_for_go(stop)) {
+    frontend_done_.store(true, std::memory_order_release);
+    return;
+  }
+  const SteadyStateScope steady(config_.steady_state_hook);
+  while (!stop.stop_requested()) {
+    loops_[4].fetch_add(1, std::memory_order_relaxed);
+    bool progressed = false;
+    const bool imu_done = imu_done_.load(std::memory_order_acquire);
+    const bool camera_done = camera_done_.load(std::memory_order_acquire);
+    QueuedFrame* qf = rings_->frames.front();
+    const std::int64_t frame_t_ns = qf != nullptr ? qf->frame.info.t_ns : INT64_MAX;
+    // The estimator holds its IMU at this frame too, until the result for it comes (as it would
+    // with the frame itself): a sink must not run ahead of frames still being processed.
+    stage_front_t_ns_.store(frame_t_ns, std::memory_order_release);
+    while (hal::ImuSample* s = rings_->stage_imu.front()) {
+      if (last_imu_t_ns >= frame_t_ns) break;
+      if (s->t_ns > last_imu_t_ns) {  // the estimator counts the out-of-order ones
+        last_imu_t_ns = s->t_ns;
+        stage.on_imu(*s);
+      }
+      rings_->stage_imu.pop();
+      progressed = true;
+    }
+    const std::uint32_t* slot = rings_->free_slots.front();
+    if (qf != nullptr && slot != nullptr && (last_imu_t_ns >= frame_t_ns || imu_done)) {
+      const std::int64_t t0 = rt::monotonic_now_ns();
+      frame_handoff_ns_.record(t0 - qf->acquired_mono_ns);
+      if (frame_t_ns <= last_frame_t_ns) {
+        out_of_order_.fetch_add(1, std::memory_order_relaxed);
+      } else {
+        last_frame_t_ns = frame_t_ns;
+        const std::int64_t cpu0_ns = rt::thread_cpu_time_ns();
+        stage.process(qf->frame, *slot);
+        const std::int64_t wall_ns = rt::monotonic_now_ns() - t0;
+        frame_stage_ns_.record(wall_ns);
+        rings_->results.try_push(QueuedResult{frame_t_ns, *slot, wall_ns, rt::thread_cpu_time_ns() - cpu0_ns});
+        rings_->free_slots.pop();
+      }
+      camera_.release(qf->frame.buffer_index);
+      rings_->frames.pop();
+      progressed = true;
+    }
+    if (!progressed) {
+      if (imu_done && camera_done && rings_->frames.empty() && rings_->stage_imu.empty()) break;
+      rt::sleep_for_ns(kIdleBackoffNs);
+    }
+  }
+  frontend_done_.store(true, std::memory_order_release);
+  exited_[4].store(true, std::memory_order_release);
+  cpu_ns_[4].store(rt::thread_cpu_time_ns(), std::memory_order_relaxed);
+}
+
 // Merges the two rings. IMU samples go on as soon as they arrive (never held back for a frame
 // still in flight: the camera's latency is larger than the IMU's), except that once the IMU has
 // covered the frame at the front, later samples wait for it; a frame goes on once a sample at or
@@ -230,6 +320,7 @@ void SensorPipeline::camera_main(rt::StopToken stop) {
 void SensorPipeline::estimator_main(rt::StopToken stop) {
   std::int64_t last_imu_t_ns = INT64_MIN;
   std::int64_t last_frame_t_ns = INT64_MIN;
+  const bool staged = config_.frame_stage != nullptr;
   if (!wait_for_go(stop)) return;
   const SteadyStateScope steady(config_.steady_state_hook);
   while (!stop.stop_requested()) {
@@ -237,12 +328,17 @@ void SensorPipeline::estimator_main(rt::StopToken stop) {
     bool progressed = false;
     // Read the done flags before looking at the rings: a reader sets its flag after its last push.
     const bool imu_done = imu_done_.load(std::memory_order_acquire);
-    const bool camera_done = camera_done_.load(std::memory_order_acquire);
-    QueuedFrame* qf = rings_->frames.front();
-    const std::int64_t frame_t_ns = qf != nullptr ? qf->frame.info.t_ns : INT64_MAX;
+    // Frames come from the camera ring, or as results from the front-end thread.
+    const bool camera_done =
+        camera_done_.load(std::memory_order_acquire) && frontend_done_.load(std::memory_order_acquire);
+    QueuedFrame* qf = staged ? nullptr : rings_->frames.front();
+    QueuedResult* qr = staged ? rings_->results.front() : nullptr;
+    const std::int64_t frame_t_ns = qf != nullptr ? qf->frame.info.t_ns : qr != nullptr ? qr->t_ns : INT64_MAX;
+    const std::int64_t hold_t_ns =
+        staged ? std::min(frame_t_ns, stage_front_t_ns_.load(std::memory_order_acquire)) : frame_t_ns;
     // IMU samples go first until one at or after the front frame's time has been handed on.
     while (hal::ImuSample* s = rings_->imu.front()) {
-      if (last_imu_t_ns >= frame_t_ns) break;
+      if (last_imu_t_ns >= hold_t_ns) break;
       if (s->t_ns <= last_imu_t_ns) {
         out_of_order_.fetch_add(1, std::memory_order_relaxed);
       } else {
@@ -252,6 +348,18 @@ void SensorPipeline::estimator_main(rt::StopToken stop) {
         estimator_imu_t_ns_.store(last_imu_t_ns, std::memory_order_release);
       }
       rings_->imu.pop();
+      progressed = true;
+    }
+    if (qr != nullptr && (last_imu_t_ns >= frame_t_ns || imu_done)) {
+      // The front-end thread already refused frames out of order; its results are in time order.
+      const std::int64_t t0 = rt::monotonic_now_ns();
+      const std::int64_t cpu0_ns = rt::thread_cpu_time_ns();
+      sink_.on_frame_result(qr->t_ns, qr->slot);
+      frame_processing_ns_.record(qr->stage_wall_ns + rt::monotonic_now_ns() - t0);
+      frame_cpu_ns_.record(qr->stage_cpu_ns + rt::thread_cpu_time_ns() - cpu0_ns);
+      frames_processed_.fetch_add(1, std::memory_order_relaxed);
+      rings_->free_slots.try_push(qr->slot);  // never full: it holds every slot there is
+      rings_->results.pop();
       progressed = true;
     }
     if (qf != nullptr && (last_imu_t_ns >= frame_t_ns || imu_done)) {
@@ -272,11 +380,11 @@ void SensorPipeline::estimator_main(rt::StopToken stop) {
       progressed = true;
     }
     if (!progressed) {
-      if (imu_done && camera_done && rings_->imu.empty() && rings_->frames.empty()) {
-        estimator_drained_.store(true, std::memory_order_release);
-      }
-      if (imu_done && camera_done && rings_->imu.empty() && rings_->frames.empty() &&
-          publisher_done_.load(std::memory_order_acquire)) {
+      // Staged, the camera ring is the front end's (it is empty once that thread is done).
+      const bool drained = imu_done && camera_done && rings_->imu.empty() &&
+                           (staged ? rings_->results.empty() : rings_->frames.empty());
+      if (drained) estimator_drained_.store(true, std::memory_order_release);
+      if (drained && publisher_done_.load(std::memory_order_acquire)) {
         finished_.store(true, std::memory_order_release);
         break;
       }
@@ -301,10 +409,10 @@ SensorPipelineStats SensorPipeline::stats() const {
   s.imu_published = imu_published_.load(std::memory_order_relaxed);
   s.imu_publish_dropped = imu_publish_dropped_.load(std::memory_order_relaxed);
   s.imu_dropped += s.imu_publish_dropped;
-  const char* names[4] = {config_.estimator_thread.name.c_str(), config_.imu_thread.name.c_str(),
-                          config_.camera_thread.name.c_str(), config_.publisher_thread.name.c_str()};
-  for (int k = 0; k < (publisher_ != nullptr ? 4 : 3); ++k) {
-    s.thread_cpu.push_back({names[k], static_cast<double>(cpu_ns_[k].load(std::memory_order_relaxed)) * 1e-9});
+  for (std::size_t k = 0; k < kThreadKinds; ++k) {
+    if (!thread_runs(k)) continue;
+    s.thread_cpu.push_back(
+        {thread_name(k), static_cast<double>(cpu_ns_[k].load(std::memory_order_relaxed)) * 1e-9});
   }
   for (const auto& t : threads_) s.thread_reports.push_back(t.report().to_string());
   return s;
@@ -313,13 +421,24 @@ SensorPipelineStats SensorPipeline::stats() const {
 std::vector<ThreadProgress> SensorPipeline::progress() const {
   std::vector<ThreadProgress> out;
   if (threads_.empty()) return out;
-  const std::string* names[4] = {&config_.estimator_thread.name, &config_.imu_thread.name, &config_.camera_thread.name,
-                                 &config_.publisher_thread.name};
-  for (std::size_t k = 0; k < 4; ++k) {
-    if (k == 3 && publisher_ == nullptr) continue;
-    out.push_back({*names[k], loops_[k].load(std::memory_order_relaxed), exited_[k].load(std::memory_order_acquire)});
+  for (std::size_t k = 0; k < kThreadKinds; ++k) {
+    if (!thread_runs(k)) continue;
+    out.push_back({thread_name(k), loops_[k].load(std::memory_order_relaxed), exited_[k].load(std::memory_order_acquire)});
   }
   return out;
+}
+
+bool SensorPipeline::thread_runs(std::size_t kind) const noexcept {
+  if (kind == 3) return publisher_ != nullptr;
+  if (kind == 4) return config_.frame_stage != nullptr;
+  return true;
+}
+
+const std::string& SensorPipeline::thread_name(std::size_t kind) const noexcept {
+  const rt::RtThreadConfig* configs[kThreadKinds] = {&config_.estimator_thread, &config_.imu_thread,
+                                                     &config_.camera_thread, &config_.publisher_thread,
+                                                     &config_.frontend_thread};
+  return configs[kind]->name;
 }
 
 }  // namespace vio::firmware

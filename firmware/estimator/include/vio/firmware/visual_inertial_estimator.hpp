@@ -4,9 +4,10 @@
 //      or, when no still window comes within moving_start_after_s, from the mean specific force of
 //      the last window as the up direction, zero velocity and zero biases with wide priors (the
 //      smoother then finds velocity, tilt and biases from vision + IMU; a moving start),
-//   2. runs the front end on each frame (gyro-predicted KLT, detection, RANSAC) and feeds the tracks
-//      to the fixed-lag smoother, which it publishes (status tracking while enough landmarks are
-//      observed, inertial_only otherwise),
+//   2. feeds each frame's tracks from the front end (VisualFrontEndStage: gyro-predicted KLT,
+//      detection, RANSAC; on the pipeline's front-end thread, or inline) to the fixed-lag smoother,
+//      which it publishes (status tracking while enough landmarks are observed, inertial_only
+//      otherwise),
 //   3. when frames stop coming or repeat the previous image (FrozenFrameDetector), dead-reckons
 //      the last smoothed state with the IMU and publishes that
 //      as inertial_only (the publisher's pose never stops, and never claims vision it does not have),
@@ -29,14 +30,13 @@
 #include "vio/core/camera/imu_noise.hpp"
 #include "vio/core/estimator/sliding_window_smoother.hpp"
 #include "vio/core/estimator/smoother_config.hpp"
-#include "vio/core/frontend/front_end.hpp"
 #include "vio/core/frontend/front_end_config.hpp"
-#include "vio/core/frontend/frozen_frame_detector.hpp"
 #include "vio/core/imu/imu_propagator.hpp"
 #include "vio/core/imu/imu_range.hpp"
 #include "vio/core/imu/static_initializer.hpp"
 #include "vio/firmware/sample_sink.hpp"
 #include "vio/firmware/state_snapshot.hpp"
+#include "vio/firmware/visual_front_end_stage.hpp"
 #include "vio/rt/latest_value.hpp"
 
 namespace vio::firmware {
@@ -87,7 +87,17 @@ class VisualInertialEstimator final : public SampleSink {
   ~VisualInertialEstimator() override;
 
   void on_imu(const hal::ImuSample& sample) noexcept override;
+  // Inline: runs the front end on this (the estimator) thread, then uses its result.
   void on_frame(const hal::Frame& frame) noexcept override;
+  // The front end on its own thread: give front_end_stage() to SensorPipelineConfig::frame_stage;
+  // the pipeline then calls this with its results (and never on_frame).
+  void on_frame_result(std::int64_t t_ns, std::size_t slot) noexcept override;
+  // Before the pipeline starts: from now on the IMU reaches the front end through the pipeline's
+  // front-end thread, not through on_imu.
+  FrameStage& front_end_stage() noexcept {
+    front_end_threaded_ = true;
+    return front_end_;
+  }
 
   // Any thread.
   double init_time_s() const noexcept;
@@ -107,6 +117,7 @@ class VisualInertialEstimator final : public SampleSink {
   void start_moving(const core::ImuMeasurement& m);
   void enter_dead_reckoning();
   void publish_dead_reckoning();
+  void use(const FrontEndResult& r) noexcept;
   void publish(const core::NavState& nav, const core::ImuBias& bias, const core::Matrix15d& cov, EstimatorStatus status,
                std::uint32_t tracked, std::uint32_t inliers);
 
@@ -116,19 +127,16 @@ class VisualInertialEstimator final : public SampleSink {
   bool stereo_ = false;
   rt::LatestValue<StateSnapshot>& out_;
   core::StaticInitializer initializer_;
-  core::FrozenFrameDetector frozen_;
-  core::FrontEnd front_end_;
   core::SlidingWindowSmoother smoother_;
+  VisualFrontEndStage front_end_;
+  bool front_end_threaded_ = false;
   core::ImuPropagator dead_reckoning_;
-  core::TrackedFrame tracked_;
   core::SmootherUpdate last_update_;
   core::WindowState last_good_;  // newest state that passed the divergence check
 
   bool started_ = false;           // the smoother has a window
   bool dead_reckoning_active_ = false;
   std::int64_t t_last_frame_state_ns_ = 0;  // IMU-clock time of the last smoothed frame
-  std::int64_t t_prev_frame_imu_ns_ = 0;    // for the front end's gyro prior
-  bool have_prev_frame_ = false;
   std::int64_t t_last_imu_ns_ = 0;
   std::int64_t t_first_imu_ns_ = -1;
   int dead_reckoning_publish_phase_ = 0;

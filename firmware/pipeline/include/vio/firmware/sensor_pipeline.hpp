@@ -5,6 +5,11 @@
 //   [camera thread] hal::Camera::acquire --SpscRing<QueuedFrame>-->  (merged: a frame after the IMU covering it)
 //   [imu thread]    (the same samples) --SpscRing<QueuedImu>-->  [publisher thread] -> ImuObserver
 //
+// With a FrameStage (config.frame_stage; the visual front end) a front-end thread sits between the
+// camera ring and the estimator: it takes each frame once the IMU (a third ring) covers it, runs the
+// stage on it, gives the buffer back to the driver and hands the stage's result slot on; the
+// estimator merges those results with the IMU instead of frames (frame_stage.hpp).
+//
 // An optional SensorTap (config.tap; the --record recorder) sees every sample and frame on the
 // reader threads before their hand-off.
 // Hand-offs go only through the lock-free rings; nothing on these threads allocates, locks or does
@@ -17,6 +22,7 @@
 #include <string>
 #include <vector>
 
+#include "vio/firmware/frame_stage.hpp"
 #include "vio/firmware/imu_observer.hpp"
 #include "vio/firmware/sample_sink.hpp"
 #include "vio/firmware/sensor_tap.hpp"
@@ -28,10 +34,18 @@
 namespace vio::firmware {
 
 struct SensorPipelineConfig {
-  rt::RtThreadConfig imu_thread{"vio-imu", 0, -1, 64};
-  rt::RtThreadConfig camera_thread{"vio-camera", 0, -1, 64};
-  rt::RtThreadConfig estimator_thread{"vio-estimator", 0, -1, 256};
-  rt::RtThreadConfig publisher_thread{"vio-publisher", 0, -1, 64};
+  // Stacks: locked whole under mlockall, so sized to use plus headroom rather than glibc's 8 MiB.
+  // Measured on the corridor replay with the process unlocked (touched pages of each stack): the
+  // readers and the publisher under 80 KiB, the estimator under 280 KiB (its 256 KiB pre-fault
+  // included).
+  rt::RtThreadConfig imu_thread{"vio-imu", 0, -1, 64, 256};
+  rt::RtThreadConfig camera_thread{"vio-camera", 0, -1, 64, 256};
+  rt::RtThreadConfig estimator_thread{"vio-estimator", 0, -1, 256, 1024};
+  rt::RtThreadConfig publisher_thread{"vio-publisher", 0, -1, 64, 256};
+  rt::RtThreadConfig frontend_thread{"vio-frontend", 0, -1, 256, 1024};
+  // Optional: per-frame work on the front-end thread (not owned; outlives the pipeline's threads).
+  // Null: frames go to SampleSink::on_frame on the estimator thread.
+  FrameStage* frame_stage = nullptr;
   bool lossless = false;  // wait for ring space instead of dropping (replay at max speed)
   // Optional: sees every IMU sample and frame on the reader threads before the hand-off (a
   // recording); not owned, must outlive the pipeline's threads.
@@ -92,11 +106,14 @@ class SensorPipeline {
   std::vector<ThreadProgress> progress() const;
   // CLOCK_MONOTONIC from a frame's acquire() to its hand-off to the sink (ring + merge wait).
   const rt::LatencyHistogram& frame_handoff_ns() const noexcept { return frame_handoff_ns_; }
-  // Time the sink spent in on_frame().
+  // Time spent on a frame: the sink's on_frame(), or the stage's process() plus the sink's
+  // on_frame_result() with a frame stage.
   const rt::LatencyHistogram& frame_processing_ns() const noexcept { return frame_processing_ns_; }
-  // The estimator thread's CPU time (CLOCK_THREAD_CPUTIME_ID) in on_frame(): the cost of a frame on
-  // one core, which the wall time above overstates whenever the core is shared.
+  // The same as CPU time of the threads doing it (CLOCK_THREAD_CPUTIME_ID): the cost of a frame on
+  // one core, which the wall time above overstates whenever a core is shared.
   const rt::LatencyHistogram& frame_cpu_ns() const noexcept { return frame_cpu_ns_; }
+  // The frame stage's part of it (wall), when there is a stage.
+  const rt::LatencyHistogram& frame_stage_ns() const noexcept { return frame_stage_ns_; }
 
  private:
   struct Rings;
@@ -104,7 +121,10 @@ class SensorPipeline {
   void camera_main(rt::StopToken stop);
   void estimator_main(rt::StopToken stop);
   void publisher_main(rt::StopToken stop);
+  void frontend_main(rt::StopToken stop);
   bool wait_for_go(rt::StopToken stop) noexcept;
+  bool thread_runs(std::size_t kind) const noexcept;  // kind: index of cpu_ns_ and friends
+  const std::string& thread_name(std::size_t kind) const noexcept;
   template <class Ring, class T>
   void push_or_count(Ring& ring, const T& v, std::atomic<std::uint64_t>& dropped, rt::StopToken stop);
 
@@ -126,16 +146,20 @@ class SensorPipeline {
   std::atomic<std::uint64_t> imu_in_{0}, imu_ring_dropped_{0}, frames_in_{0}, frames_ring_dropped_{0};
   std::atomic<std::uint64_t> frames_processed_{0}, imu_processed_{0}, out_of_order_{0};
   std::atomic<std::uint64_t> imu_published_{0}, imu_publish_dropped_{0};
-  std::atomic<std::int64_t> cpu_ns_[4]{};
-  // Per thread, indexed like cpu_ns_ (estimator, imu, camera, publisher).
-  std::atomic<std::uint64_t> loops_[4]{};
-  std::atomic<bool> exited_[4]{};
+  // Per thread: estimator, imu, camera, publisher, frontend.
+  static constexpr std::size_t kThreadKinds = 5;
+  std::atomic<std::int64_t> cpu_ns_[kThreadKinds]{};
+  std::atomic<std::uint64_t> loops_[kThreadKinds]{};
+  std::atomic<bool> exited_[kThreadKinds]{};
+  std::atomic<bool> frontend_done_{false};  // the front-end thread has handed on its last result
+  std::atomic<std::int64_t> stage_front_t_ns_{INT64_MAX};  // the frame the front end has next, if any
   // Lossless mode: the estimator's progress, which the publisher does not overtake.
   std::atomic<std::int64_t> estimator_imu_t_ns_{INT64_MIN};
   std::atomic<bool> estimator_drained_{false};
   rt::LatencyHistogram frame_handoff_ns_;
   rt::LatencyHistogram frame_processing_ns_;
   rt::LatencyHistogram frame_cpu_ns_;
+  rt::LatencyHistogram frame_stage_ns_;
 };
 
 }  // namespace vio::firmware
