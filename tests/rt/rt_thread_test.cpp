@@ -346,9 +346,12 @@ TEST(RtThread, StackSizeIsApplied) {
   t.join();
   EXPECT_TRUE(t.report().stack_size.ok()) << t.report().stack_size.detail;
   EXPECT_TRUE(t.report().stack_prefault.ok()) << t.report().stack_prefault.detail;
-  // 300 KiB rounded up to whole pages; glibc may add its guard page.
+  // 300 KiB rounded up to whole pages; glibc may add its guard page. ThreadSanitizer's
+  // pthread_create enlarges every stack for its own per-thread state (899 KiB seen here).
   EXPECT_GE(got.load(), 300U);
+#if !defined(__SANITIZE_THREAD__)
   EXPECT_LE(got.load(), 300U + 64U);
+#endif
   EXPECT_TRUE(contains(t.report().to_string(), "stack 300 KiB ok")) << t.report().to_string();
 }
 
