@@ -8,6 +8,8 @@
 #include <cstdio>
 #include <vector>
 
+#include <opencv2/core/utility.hpp>
+
 #include "frontend_test_support.hpp"
 #include "vio/core/frontend/front_end.hpp"
 #include "vio/rt/alloc_guard.hpp"
@@ -15,12 +17,15 @@
 namespace vio::core {
 namespace {
 
-void measure(bool stereo) {
+// cv_threads: cv::setNumThreads() for the run (-1 = OpenCV's default pool, 1 = sequential, what the
+// firmware's single RT thread should use); restored to the default afterwards.
+void measure(bool stereo, int cv_threads) {
   auto ds = test::open_euroc_micro();
   if (!ds) GTEST_SKIP() << "EuRoC excerpt not found at " << test::euroc_micro_dir();
   ASSERT_EQ(ds->camera_count(), 2U);
   const StereoRig rig = test::euroc_rig();
   FrontEnd fe = stereo ? FrontEnd(FrontEndConfig{}, rig) : FrontEnd(FrontEndConfig{}, rig.cam0);
+  cv::setNumThreads(cv_threads);
   TrackedFrame out;
   out.features.reserve(fe.config().detector.max_features);
   const TrackedFeature* data = out.features.data();
@@ -40,12 +45,16 @@ void measure(bool stereo) {
   }
   EXPECT_EQ(out.features.data(), data) << "the output vector should be reused, not regrown";
   std::sort(allocs.begin(), allocs.end());
-  std::printf("%s: operator new calls per frame (steady state, %zu frames): min %zu, median %zu, max %zu\n",
-              stereo ? "stereo" : "mono", allocs.size(), allocs.front(), allocs[allocs.size() / 2], allocs.back());
+  cv::setNumThreads(-1);
+  std::printf("%s, cv threads %d: operator new calls per frame (steady state, %zu frames): min %zu, median %zu, max %zu\n",
+              stereo ? "stereo" : "mono", cv_threads, allocs.size(), allocs.front(), allocs[allocs.size() / 2],
+              allocs.back());
 }
 
-TEST(FrontEndAlloc, MonoAllocationsPerFrame) { measure(false); }
-TEST(FrontEndAlloc, StereoAllocationsPerFrame) { measure(true); }
+TEST(FrontEndAlloc, MonoAllocationsPerFrame) { measure(false, -1); }
+TEST(FrontEndAlloc, StereoAllocationsPerFrame) { measure(true, -1); }
+TEST(FrontEndAlloc, MonoAllocationsPerFrameOpenCvSequential) { measure(false, 1); }
+TEST(FrontEndAlloc, StereoAllocationsPerFrameOpenCvSequential) { measure(true, 1); }
 
 }  // namespace
 }  // namespace vio::core

@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <initializer_list>
 #include <numbers>
 #include <set>
 #include <unordered_map>
@@ -195,6 +196,32 @@ TEST(FrontEndEuroc, GyroPredictionKeepsTracksUnderFastRotation) {
   EXPECT_GE(with_prior, 0.55);
   EXPECT_LT(err_on, 0.3);
   EXPECT_LT(without_prior, 0.5 * with_prior) << "the prediction should be what keeps the tracks";
+}
+
+// The front end's own CLAHE (preallocated, no thread pool) must be cv::CLAHE's output bit for bit:
+// on the real image, a darkened one, and a crop not divisible into the tiles (reflect-101 padding).
+TEST(FrontEndEuroc, ClaheMatchesOpenCvExactly) {
+  VIO_REQUIRE_EUROC(ds);
+  const cv::Mat img = ds->camera(0).load_image(0);
+  cv::Mat dark;
+  img.convertTo(dark, CV_8U, 0.15);
+  const cv::Mat crop = img(cv::Rect(13, 7, 701, 457)).clone();
+  for (const auto& [clip, tiles] : {std::pair{3.0, 8}, std::pair{2.0, 5}, std::pair{40.0, 3}}) {
+    IlluminationConfig cfg;
+    cfg.mode = IlluminationNormalization::kClahe;
+    cfg.clahe_clip_limit = clip;
+    cfg.clahe_tiles = tiles;
+    IlluminationNormalizer mine(cfg);
+    const cv::Ptr<cv::CLAHE> ref = cv::createCLAHE(clip, cv::Size(tiles, tiles));
+    for (const cv::Mat* m : std::initializer_list<const cv::Mat*>{&img, &dark, &crop, &img}) {  // back to the first size: tables rebuilt
+      cv::Mat out, expected;
+      mine.apply(*m, out);
+      ref->apply(*m, expected);
+      ASSERT_EQ(out.size(), expected.size());
+      EXPECT_EQ(cv::countNonZero(out != expected), 0)
+          << "clip " << clip << ", " << tiles << " tiles, " << m->cols << "x" << m->rows;
+    }
+  }
 }
 
 TEST(FrontEndEuroc, IlluminationNormalisationKeepsFeaturesInADarkImage) {

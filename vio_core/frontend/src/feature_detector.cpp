@@ -1,6 +1,8 @@
 #include "vio/core/frontend/feature_detector.hpp"
 
 #include <algorithm>
+#include <cmath>
+#include <cstdint>
 #include <stdexcept>
 #include <string>
 
@@ -25,6 +27,70 @@ FeatureDetector::FeatureDetector(const FeatureDetectorConfig& config, int width_
   mask_.create(height_, width_, CV_8U);
   cell_count_.assign(cells, 0);
   candidates_.reserve(static_cast<std::size_t>(cell_w_ * cell_h_));
+  score_.setTo(cv::Scalar(0.0));
+  prod_.assign(9 * static_cast<std::size_t>(cell_w_ + 4), 0);
+  vsum_.assign(3 * static_cast<std::size_t>(cell_w_ + 4), 0);
+}
+
+// Shi-Tomasi score of cornerMinEigenVal(image, 3, 3) (3x3 Sobel, unnormalised 3x3 box sum of the
+// gradient products, smaller eigenvalue of [A B; B C]), in integers: Sobel of 8-bit data is exact
+// in int16 and a 3x3 sum of products (|.| <= 9 * 1020^2) in int32, so only the last step is floating
+// point, as lambda_min = det / lambda_max (no cancellation for edge-like pixels). OpenCV's scale
+// 1 / (4 * 3 * 255) per derivative (corner.cpp, cornerEigenValsVecs) is applied to keep min_score's
+// meaning. Pixels with min(A, C) below the floor score 0 without the square root: lambda_min <=
+// min(A, C), and a zero never changes the 3x3-maximum test of a pixel above the floor. Written for
+// rows [y0, y1) and columns [x0, x1) of score_, which must lie >= 2 px inside the image.
+void FeatureDetector::score_region(const cv::Mat& image, int x0, int x1, int y0, int y1) {
+  const int w = x1 - x0;
+  const auto ws = static_cast<std::size_t>(w);
+  constexpr double kScale = 1.0 / (4.0 * 3.0 * 255.0);
+  const double scale2 = kScale * kScale;
+  const auto floor_int = static_cast<int32_t>(std::max(0.0, config_.min_score / scale2));
+  // Gradient products of image rows y-1, y, y+1 (a ring of three row buffers), columns x0-1 .. x1.
+  const auto products = [&](int y, std::size_t slot) {
+    const uint8_t* up = image.ptr<uint8_t>(y - 1);
+    const uint8_t* row = image.ptr<uint8_t>(y);
+    const uint8_t* dn = image.ptr<uint8_t>(y + 1);
+    int32_t* xx = &prod_[slot * 3 * (ws + 2)];
+    int32_t* xy = xx + (ws + 2);
+    int32_t* yy = xy + (ws + 2);
+    for (int i = 0; i < w + 2; ++i) {
+      const int x = x0 - 1 + i;
+      const int32_t dx = (up[x + 1] - up[x - 1]) + 2 * (row[x + 1] - row[x - 1]) + (dn[x + 1] - dn[x - 1]);
+      const int32_t dy = (dn[x - 1] - up[x - 1]) + 2 * (dn[x] - up[x]) + (dn[x + 1] - up[x + 1]);
+      xx[i] = dx * dx;
+      xy[i] = dx * dy;
+      yy[i] = dy * dy;
+    }
+  };
+  products(y0 - 1, 0);
+  products(y0, 1);
+  for (int y = y0; y < y1; ++y) {
+    products(y + 1, static_cast<std::size_t>(y - y0 + 2) % 3);
+    const int32_t* r0 = &prod_[0];
+    const int32_t* r1 = &prod_[3 * (ws + 2)];
+    const int32_t* r2 = &prod_[6 * (ws + 2)];
+    // Vertical sums (order of the three rows is irrelevant), then horizontal 3-sums.
+    for (std::size_t i = 0; i < 3 * (ws + 2); ++i) vsum_[i] = r0[i] + r1[i] + r2[i];
+    const int32_t* sxx = &vsum_[0];
+    const int32_t* sxy = sxx + (ws + 2);
+    const int32_t* syy = sxy + (ws + 2);
+    float* out = score_.ptr<float>(y) + x0;
+    for (std::size_t i = 0; i < ws; ++i) {
+      const int32_t A = sxx[i] + sxx[i + 1] + sxx[i + 2];
+      const int32_t C = syy[i] + syy[i + 1] + syy[i + 2];
+      if (std::min(A, C) < floor_int) {
+        out[i] = 0.0F;
+        continue;
+      }
+      const int32_t B = sxy[i] + sxy[i + 1] + sxy[i + 2];
+      const double a = A, c = C, bb = B;
+      const double half_diff = 0.5 * (a - c);
+      const double lambda_max = 0.5 * (a + c) + std::sqrt(half_diff * half_diff + bb * bb);
+      const double det = a * c - bb * bb;
+      out[i] = lambda_max > 0.0 ? static_cast<float>(scale2 * det / lambda_max) : 0.0F;
+    }
+  }
 }
 
 int FeatureDetector::cell_of(float x, float y) const {
@@ -48,11 +114,8 @@ std::size_t FeatureDetector::detect(const cv::Mat& image, const std::vector<cv::
     cv::circle(mask_, cv::Point(cvRound(p.x), cvRound(p.y)), r, cv::Scalar(0), cv::FILLED);
     ++cell_count_[static_cast<std::size_t>(cell_of(p.x, p.y))];
   }
-  // Shi-Tomasi score over the whole image once: 3x3 block, 3x3 Sobel (what goodFeaturesToTrack uses).
-  cv::cornerMinEigenVal(image, score_, 3, 3);
-
   std::size_t added = 0;
-  const int b = config_.border_px;
+  const int b = std::max(config_.border_px, 3);  // the score reads 3 px around a candidate
   for (int cy = 0; cy < config_.grid_rows && added < max_new; ++cy) {
     for (int cx = 0; cx < config_.grid_cols && added < max_new; ++cx) {
       const std::size_t cell = static_cast<std::size_t>(cy * config_.grid_cols + cx);
@@ -60,6 +123,9 @@ std::size_t FeatureDetector::detect(const cv::Mat& image, const std::vector<cv::
       if (have >= per_cell_) continue;
       const int x0 = std::max(cx * cell_w_, b), x1 = std::min((cx + 1) * cell_w_, width_ - b);
       const int y0 = std::max(cy * cell_h_, b), y1 = std::min((cy + 1) * cell_h_, height_ - b);
+      if (x0 >= x1 || y0 >= y1) continue;
+      // Scores of the cell and a 1 px ring (its 3x3 maxima test reads the neighbours).
+      score_region(image, x0 - 1, x1 + 1, y0 - 1, y1 + 1);
       // Local maxima (3x3) of the score inside the cell, above the absolute floor.
       candidates_.clear();
       float cell_best = 0.0F;

@@ -31,18 +31,32 @@ void KltTracker::track(const std::vector<cv::Mat>& pyr0, const std::vector<cv::M
   const cv::Size win(config_.window_px, config_.window_px);
   cv::calcOpticalFlowPyrLK(pyr0, pyr1, pts0, pts1, fwd_ok_, err_, win, config_.pyramid_levels, criteria_,
                            cv::OPTFLOW_USE_INITIAL_FLOW);
-  back_ = pts0;  // backward guess: the start point (the round trip should return there)
-  cv::calcOpticalFlowPyrLK(pyr1, pyr0, pts1, back_, bwd_ok_, err_, win, config_.pyramid_levels, criteria_,
-                           cv::OPTFLOW_USE_INITIAL_FLOW);
+  // The round trip only for the points the forward pass kept (the lost ones need no check).
   const cv::Size size = pyr1.front().size();
   const float b = static_cast<float>(border_px);
-  const double max_fb2 = max_fb_error_px * max_fb_error_px;
+  fwd_index_.clear();
+  fwd_pts_.clear();
+  back_.clear();
   for (std::size_t k = 0; k < n; ++k) {
-    if (fwd_ok_[k] == 0 || bwd_ok_[k] == 0) {
+    if (fwd_ok_[k] == 0) {
       status[k] = TrackStatus::kLost;
       continue;
     }
-    const cv::Point2f d = back_[k] - pts0[k];
+    fwd_index_.push_back(k);
+    fwd_pts_.push_back(pts1[k]);
+    back_.push_back(pts0[k]);  // backward guess: the start point (the round trip should return there)
+  }
+  if (fwd_index_.empty()) return;
+  cv::calcOpticalFlowPyrLK(pyr1, pyr0, fwd_pts_, back_, bwd_ok_, err_, win, config_.pyramid_levels, criteria_,
+                           cv::OPTFLOW_USE_INITIAL_FLOW);
+  const double max_fb2 = max_fb_error_px * max_fb_error_px;
+  for (std::size_t j = 0; j < fwd_index_.size(); ++j) {
+    const std::size_t k = fwd_index_[j];
+    if (bwd_ok_[j] == 0) {
+      status[k] = TrackStatus::kLost;
+      continue;
+    }
+    const cv::Point2f d = back_[j] - pts0[k];
     if (static_cast<double>(d.dot(d)) > max_fb2) {
       status[k] = TrackStatus::kForwardBackward;
       continue;

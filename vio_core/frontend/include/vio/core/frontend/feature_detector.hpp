@@ -1,10 +1,11 @@
 #pragma once
 // Grid-bucketed Shi-Tomasi corners. The image is split into cells; a cell that already holds its share
-// of tracked features gets no new ones, the others get their best local maxima of the min-eigenvalue
-// score, each at least min_distance_px from every tracked or newly accepted feature (the mask idea
+// of tracked features gets no new ones and no score computation, the others get their best local
+// maxima of the min-eigenvalue score, each at least min_distance_px from every tracked or newly accepted feature (the mask idea
 // of VINS-Mono's feature_tracker; the grid spreads features over the image, which conditions the
 // visual-inertial problem better than clusters on the most textured object).
 #include <cstddef>
+#include <cstdint>
 #include <vector>
 
 #include <opencv2/core.hpp>
@@ -32,12 +33,15 @@ class FeatureDetector {
     int y;
   };
   int cell_of(float x, float y) const;
+  void score_region(const cv::Mat& image, int x0, int x1, int y0, int y1);
 
   FeatureDetectorConfig config_;
   int width_, height_;
   int cell_w_, cell_h_;
   std::size_t per_cell_;
-  cv::Mat score_;  // CV_32F min eigenvalue
+  cv::Mat score_;  // CV_32F min eigenvalue, written only in the cells (plus a ring) being filled
+  std::vector<int32_t> prod_;  // three rows of gradient products (xx, xy, yy)
+  std::vector<int32_t> vsum_;  // their vertical 3-sums
   cv::Mat mask_;   // CV_8U, 0 = too close to a feature
   std::vector<int> cell_count_;
   std::vector<Candidate> candidates_;

@@ -7,8 +7,14 @@
 //   3. 2-point RANSAC on the undistorted normalised tracks with the gyro rotation,
 //   4. grid-bucketed Shi-Tomasi detection in cells lacking tracks,
 //   5. cam0 -> cam1 matching when a second image is given.
-// Buffers are reserved in the constructor; OpenCV's calls still allocate internally (pyramid
-// scratch, CLAHE tiles), which is measured (tests/vio_core/frontend_alloc_test) rather than hidden.
+// Each image's pyramid (with derivatives) is built once and serves the forward track, the backward
+// check, the stereo pass and, carried over, the next frame's track. CLAHE and the Shi-Tomasi score
+// are the front end's own (preallocated; the score only in the cells being filled). The pyramid
+// and KLT calls of OpenCV still allocate a little (19 operator new per mono frame with
+// cv::setNumThreads(1); ~750 with OpenCV's TBB pool, which is what most of the old ~975 was),
+// measured in tests/vio_core/frontend_alloc_test rather than hidden. The caller should run OpenCV
+// sequentially (cv::setNumThreads(1)) on its one RT thread: the front end is not faster with the
+// pool (tests/vio_core/frontend_bench, cv_threads:-1) and the pool's workers are unpinned threads.
 // Not thread-safe: one FrontEnd per camera stream, called from one thread.
 #include <cstdint>
 #include <optional>

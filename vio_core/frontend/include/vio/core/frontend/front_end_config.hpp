@@ -32,7 +32,12 @@ struct FeatureDetectorConfig {
 
 struct KltConfig {
   int window_px = 21;          // Lucas-Kanade window side (odd)
-  int pyramid_levels = 3;      // levels above the base image
+  // Levels above the base image. 2, not VINS-Mono's 3: with the gyro-predicted initial guess the
+  // residual motion is translation-induced (<~10 px/frame at 20 Hz), well inside the +-40 px a
+  // 21 px window at 1/4 scale captures; the third level cost ~1 ms/frame (of ~8) on the moving
+  // frontend_bench case and changed neither mean track length nor tracks per frame there, nor the
+  // stereo matches (the stereo guess at initial_depth_m is within ~40 px down to ~1 m depth).
+  int pyramid_levels = 2;
   int max_iterations = 30;
   double epsilon_px = 0.01;    // iteration stops when the update is below this
   double max_fb_error_px = 0.5;  // forward-backward round trip (Kalal et al., ICPR 2010)

@@ -4,6 +4,7 @@
 // "Forward-Backward Error", ICPR 2010): a point is kept only if tracking it back lands within
 // max_fb_error_px of where it started. Image pyramids are built once per image and reused for the
 // forward, backward and stereo passes.
+#include <cstddef>
 #include <cstdint>
 #include <vector>
 
@@ -34,7 +35,8 @@ class KltTracker {
  private:
   KltConfig config_;
   cv::TermCriteria criteria_;
-  std::vector<cv::Point2f> back_;
+  std::vector<std::size_t> fwd_index_;     // points the forward pass kept
+  std::vector<cv::Point2f> fwd_pts_, back_;  // their forward positions, backward results
   std::vector<uint8_t> fwd_ok_, bwd_ok_;
   std::vector<float> err_;
 };
