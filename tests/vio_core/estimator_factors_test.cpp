@@ -107,6 +107,52 @@ TEST(InverseDepthReprojection, StereoAtTheAnchorDependsOnlyOnDepth) {
   check_reprojection_jacobians(x, x, T_i_c0, T_i_c1, 0.2);
 }
 
+TEST(InverseDepthReprojection, PreparedHostAndTargetGiveTheSameResidualAndJacobians) {
+  // The smoother's linearisation path (host and target parts computed once) against the reference
+  // function, mono and stereo-at-the-anchor, and the same refusal behind the camera.
+  std::mt19937 rng(17);
+  std::normal_distribution<double> n(0.0, 1.0);
+  int compared = 0;
+  for (int trial = 0; trial < 50; ++trial) {
+    Eigen::Isometry3d T_i_ch = Eigen::Isometry3d::Identity(), T_i_ct = Eigen::Isometry3d::Identity();
+    T_i_ch.linear() = random_rotation(rng, 0.3);
+    T_i_ch.translation() = Eigen::Vector3d(0.05, -0.02, 0.01);
+    T_i_ct.linear() = trial % 2 == 0 ? T_i_ch.linear() : random_rotation(rng, 0.3);
+    T_i_ct.translation() = Eigen::Vector3d(0.05, -0.13, 0.02);
+    const BodyPose host{random_rotation(rng), Eigen::Vector3d(n(rng), n(rng), n(rng))};
+    const BodyPose target = trial % 5 == 0 ? host
+                                           : BodyPose{host.R_w_i * random_rotation(rng, 0.1),
+                                                      host.p_w + 0.3 * Eigen::Vector3d(n(rng), n(rng), n(rng))};
+    const Eigen::Vector3d b(0.2 * n(rng), 0.2 * n(rng), 1.0);
+    const double rho = trial == 3 ? 0.0 : 0.1 + 0.02 * trial;
+    const Eigen::Vector2d obs(0.1 * n(rng), 0.1 * n(rng));
+    Eigen::Vector2d r_ref, r;
+    ReprojectionJacobians J_ref, J;
+    const bool ok_ref = inverse_depth_reprojection(host, target, T_i_ch, T_i_ct, b, rho, obs, r_ref, &J_ref);
+    const ReprojectionHost h = make_reprojection_host(host, T_i_ch, b, rho);
+    const ReprojectionTarget t = make_reprojection_target(target, T_i_ct);
+    ASSERT_EQ(inverse_depth_reprojection(h, t, obs, r, &J), ok_ref) << "trial " << trial;
+    if (!ok_ref) continue;
+    ++compared;
+    EXPECT_LT((r - r_ref).norm(), 1e-12 * (1.0 + r_ref.norm())) << "trial " << trial;
+    EXPECT_LT((J.d_host - J_ref.d_host).norm(), 1e-10 * (1.0 + J_ref.d_host.norm())) << "trial " << trial;
+    EXPECT_LT((J.d_target - J_ref.d_target).norm(), 1e-10 * (1.0 + J_ref.d_target.norm())) << "trial " << trial;
+    EXPECT_LT((J.d_rho - J_ref.d_rho).norm(), 1e-10 * (1.0 + J_ref.d_rho.norm())) << "trial " << trial;
+    Eigen::Vector2d r_cost;
+    ASSERT_TRUE(inverse_depth_reprojection(h, t, obs, r_cost));
+    EXPECT_EQ(r_cost, r);
+  }
+  EXPECT_GT(compared, 25);  // most random points are in front of the target camera
+  // Behind the target camera: both refuse.
+  const Eigen::Isometry3d I = Eigen::Isometry3d::Identity();
+  const BodyPose host{Eigen::Matrix3d::Identity(), Eigen::Vector3d::Zero()};
+  const BodyPose ahead{Eigen::Matrix3d::Identity(), Eigen::Vector3d(0, 0, 5.0)};  // 1 m past the point at 4 m
+  Eigen::Vector2d r;
+  EXPECT_FALSE(inverse_depth_reprojection(host, ahead, I, I, Eigen::Vector3d(0, 0, 1), 0.25, Eigen::Vector2d::Zero(), r));
+  EXPECT_FALSE(inverse_depth_reprojection(make_reprojection_host(host, I, Eigen::Vector3d(0, 0, 1), 0.25),
+                                          make_reprojection_target(ahead, I), Eigen::Vector2d::Zero(), r));
+}
+
 WindowState random_state(std::mt19937& rng, int64_t t_ns) {
   std::normal_distribution<double> n(0.0, 1.0);
   WindowState x;

@@ -1,8 +1,12 @@
 // Cost of one smoother update (solve, marginalisation or frame drop, covariance) in steady state on
 // the synthetic scenario, mono and stereo, with the default window of 10 keyframes. Each iteration
-// replays one 50 ms camera period: 10 IMU samples and one frame, inputs made beforehand.
+// replays one 50 ms camera period: 10 IMU samples and one frame, inputs made beforehand. Besides the
+// mean, the counters give the median, 99th percentile and maximum of one update's process CPU time
+// (std::clock; wall time on a shared machine says more about the neighbours than about the update).
 #include <benchmark/benchmark.h>
 
+#include <algorithm>
+#include <ctime>
 #include <vector>
 
 #include "estimator_scenario.hpp"
@@ -39,18 +43,29 @@ void smoother_update(benchmark::State& state, bool stereo) {
   };
   while (f < frames.size() && frames[f].t_ns < t_warm) step();
   double iterations = 0.0, landmarks = 0.0, n = 0.0;
+  std::vector<double> cpu_ms;
+  cpu_ms.reserve(frames.size());
   for (auto _ : state) {
     if (f >= frames.size()) {
       state.SkipWithError("scenario exhausted; lower --benchmark_min_time");
       break;
     }
+    const std::clock_t c0 = std::clock();
     const SmootherUpdate u = step();
+    cpu_ms.push_back(1e3 * static_cast<double>(std::clock() - c0) / CLOCKS_PER_SEC);
     iterations += u.iterations;
     landmarks += u.active_landmarks;
     n += 1.0;
   }
   state.counters["iterations"] = iterations / n;
   state.counters["landmarks"] = landmarks / n;
+  if (!cpu_ms.empty()) {
+    std::sort(cpu_ms.begin(), cpu_ms.end());
+    auto at = [&](double q) { return cpu_ms[static_cast<std::size_t>(q * static_cast<double>(cpu_ms.size() - 1))]; };
+    state.counters["cpu_p50_ms"] = at(0.5);
+    state.counters["cpu_p99_ms"] = at(0.99);
+    state.counters["cpu_max_ms"] = cpu_ms.back();
+  }
 }
 
 void BM_SmootherUpdateMono(benchmark::State& s) { smoother_update(s, false); }

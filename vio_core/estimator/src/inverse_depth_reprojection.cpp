@@ -43,4 +43,25 @@ bool inverse_depth_reprojection(const BodyPose& host, const BodyPose& target, co
   return true;
 }
 
+ReprojectionHost make_reprojection_host(const BodyPose& host, const Eigen::Isometry3d& T_i_ch,
+                                        const Eigen::Vector3d& bearing_h, double rho) {
+  ReprojectionHost h;
+  h.rho = rho;
+  const Eigen::Vector3d a = T_i_ch.linear() * bearing_h + rho * T_i_ch.translation();
+  h.f = host.R_w_i * a + rho * host.p_w;
+  h.df_drho = host.R_w_i * T_i_ch.translation() + host.p_w;
+  h.R_w_ih_a = host.R_w_i * hat(a);
+  return h;
+}
+
+ReprojectionTarget make_reprojection_target(const BodyPose& target, const Eigen::Isometry3d& T_i_ct) {
+  ReprojectionTarget t;
+  const Eigen::Matrix3d R_c_i = T_i_ct.linear().transpose();
+  t.R_c_w.noalias() = R_c_i * target.R_w_i.transpose();
+  t.R_w_i = target.R_w_i;
+  t.p_w = target.p_w;
+  t.c.noalias() = R_c_i * T_i_ct.translation();
+  return t;
+}
+
 }  // namespace vio::core

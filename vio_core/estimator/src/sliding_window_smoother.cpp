@@ -34,23 +34,23 @@ constexpr double kOutlierFactor = 3.0;
 constexpr double kRepreintegrateGyroRps = 2e-3;
 constexpr double kRepreintegrateAccelMps2 = 5e-2;
 // Levenberg-Marquardt stops when an accepted step lowers the cost by less than this fraction, or
-// when no state moves by more than kMinStep (m, rad, m/s, ...).
+// when no state moves by more than kMinStep (m, rad, m/s, ...). Looser is not free: 1e-4 cut the
+// iterations from 4.8 to 3.0 per update (smoother_bench, mono) but raised the synthetic scenario's
+// position RMS over 20 s by half in mono (6 seeds: 0.039 -> 0.059 m) and 15 % in stereo; with
+// kInitialLambda's damping the convergence in the weak directions is linear, so the iterations
+// cut are not the negligible ones.
 constexpr double kMinRelativeDecrease = 1e-5;
 constexpr double kMinStep = 1e-5;
-
-// Adds the [rot, pos] 6x6 block M into the 15x15 block (a, b) of H.
-void add_pose_block(Eigen::MatrixXd& H, int a, int b, const Matrix6d& M) {
-  const int ra = kStateDim * a, cb = kStateDim * b;
-  H.block<3, 3>(ra + kRot, cb + kRot) += M.block<3, 3>(0, 0);
-  H.block<3, 3>(ra + kRot, cb + kPos) += M.block<3, 3>(0, 3);
-  H.block<3, 3>(ra + kPos, cb + kRot) += M.block<3, 3>(3, 0);
-  H.block<3, 3>(ra + kPos, cb + kPos) += M.block<3, 3>(3, 3);
-}
-
-void add_pose_vector(Eigen::VectorXd& b, int a, const Vector6d& v) {
-  b.segment<3>(kStateDim * a + kRot) += v.head<3>();
-  b.segment<3>(kStateDim * a + kPos) += v.tail<3>();
-}
+// Levenberg-Marquardt damping (Marquardt's scaling, lambda diag(H)), at kInitialLambda at the start
+// of every update. A warm start from the previous update's final damping (down to kMinLambda, near
+// Gauss-Newton) took fewer iterations on the synthetic smoother_bench scenario (2.7 instead of 4.8)
+// at the same error there, but tripled the ATE of the firmware's corridor replays
+// (vi_estimator_replay_test: mono 0.018 -> 0.058 m, stereo 0.008 -> 0.065 m): on a straight drive
+// the damping also holds back the weakly observable directions (velocity along the track, scale)
+// that one window's Gauss-Newton step would move on noise.
+constexpr double kInitialLambda = 1e-4;
+constexpr double kMinLambda = 1e-8;
+constexpr double kMaxLambda = 1e6;
 
 Vector6d pose_part(const Eigen::VectorXd& x, int a) {
   Vector6d v;
@@ -124,7 +124,13 @@ SlidingWindowSmoother::SlidingWindowSmoother(const SmootherConfig& config, const
   A_ = Eigen::MatrixXd::Zero(D, D);
   b_ = Eigen::VectorXd::Zero(D);
   dx_ = Eigen::VectorXd::Zero(D);
-  covariance_columns_ = Eigen::MatrixXd::Zero(D, kStateDim);
+  H_pose_.assign(static_cast<std::size_t>(kMaxWindowFrames * kMaxWindowFrames), Matrix6d::Zero());
+  H_pose_direct_ = H_pose_;
+  b_pose_.assign(n, Vector6d::Zero());
+  b_pose_direct_ = b_pose_;
+  H_fixed_ = Eigen::MatrixXd::Zero(D, D);
+  b_fixed_ = Eigen::VectorXd::Zero(D);
+  linearized_.assign(kMaxLandmarks, 0);
 }
 
 bool SlidingWindowSmoother::add_imu(const ImuMeasurement& m) {
@@ -194,6 +200,7 @@ SmootherUpdate SlidingWindowSmoother::add_frame(const TrackedFrame& frame) {
   keyframe_[static_cast<std::size_t>(frames_ - 1)] = u.keyframe ? 1 : 0;
   triangulate_inactive(u);
   optimize(u);
+  linearization_current_ = true;
   remove_outliers(u);
   update_newest_covariance();
   for (int l = 0; l < landmark_count_; ++l) {
@@ -343,23 +350,31 @@ void SlidingWindowSmoother::triangulate_inactive(SmootherUpdate& u) {
   }
 }
 
-// Adds landmark l's reprojection terms (whitened, robust) into H_/b_ with its Schur complement, or
-// only its cost when !jacobians. Returns the cost 1/2 sum huber(|r|^2).
-double SlidingWindowSmoother::landmark_terms(int li, bool jacobians, double lambda) {
+// Adds landmark l's reprojection terms (whitened, robust) into the direct pose system
+// H_pose_direct_/b_pose_direct_ and keeps what its Schur complement needs (g, H_ll, b_l) in schur_[l],
+// or only evaluates its cost when !jacobians. Returns the cost 1/2 sum huber(|r|^2).
+double SlidingWindowSmoother::landmark_terms(int li, bool jacobians) {
   const Landmark& l = landmarks_[static_cast<std::size_t>(li)];
   LandmarkSchur& s = schur_[static_cast<std::size_t>(li)];
   s.H_ll = 0.0;
   s.b_l = 0.0;
   s.frame_mask = 0;
-  const BodyPose host = pose(l.host);
+  const ReprojectionHost host = make_reprojection_host(pose(l.host), T_i_c0_, l.bearing_h, l.rho);
   double cost = 0.0;
   ReprojectionJacobians J;
+  const int h = l.host;
+  auto touch = [&s](int fr) {
+    if ((s.frame_mask & (1u << fr)) == 0) s.g[static_cast<std::size_t>(fr)].setZero();
+    s.frame_mask |= 1u << fr;
+  };
+  auto block = [this](int a, int c) -> Matrix6d& {
+    return H_pose_direct_[static_cast<std::size_t>(a * kMaxWindowFrames + c)];
+  };
   for (int o = 0; o < l.observation_count; ++o) {
     const LandmarkObservation& ob = l.observations[static_cast<std::size_t>(o)];
-    if (ob.frame == l.host && ob.camera == 0) continue;
+    if (ob.frame == h && ob.camera == 0) continue;
     Eigen::Vector2d r;
-    if (!inverse_depth_reprojection(host, pose(ob.frame), T_i_c0_, T_i_c(ob.camera), l.bearing_h, l.rho, ob.xy, r,
-                                    jacobians ? &J : nullptr)) {
+    if (!inverse_depth_reprojection(host, target(ob.frame, ob.camera), ob.xy, r, jacobians ? &J : nullptr)) {
       continue;  // behind the camera at this estimate: no information from it now
     }
     r.x() *= fx_;
@@ -374,55 +389,52 @@ double SlidingWindowSmoother::landmark_terms(int li, bool jacobians, double lamb
     J.d_target.row(1) *= fy_;
     J.d_rho.x() *= fx_;
     J.d_rho.y() *= fy_;
-    const int h = l.host, t = ob.frame;
+    const Eigen::Vector2d wr = w * r;
+    const Eigen::Vector2d wJr = w * J.d_rho;
+    const int t = ob.frame;
     if (h == t) {
       // Stereo observation at the anchor: one body state, both Jacobians act on it.
       const Matrix26d Jp = J.d_host + J.d_target;
-      add_pose_block(H_, h, h, w * Jp.transpose() * Jp);
-      add_pose_vector(b_, h, w * Jp.transpose() * r);
-      if ((s.frame_mask & (1u << h)) == 0) s.g[static_cast<std::size_t>(h)].setZero();
-      s.frame_mask |= 1u << h;
-      s.g[static_cast<std::size_t>(h)] += w * Jp.transpose() * J.d_rho;
+      const Matrix26d wJp = w * Jp;
+      block(h, h).noalias() += wJp.transpose() * Jp;
+      b_pose_direct_[static_cast<std::size_t>(h)].noalias() += Jp.transpose() * wr;
+      touch(h);
+      s.g[static_cast<std::size_t>(h)].noalias() += Jp.transpose() * wJr;
     } else {
-      add_pose_block(H_, h, h, w * J.d_host.transpose() * J.d_host);
-      add_pose_block(H_, t, t, w * J.d_target.transpose() * J.d_target);
-      const Matrix6d Hht = w * J.d_host.transpose() * J.d_target;
-      add_pose_block(H_, h, t, Hht);
-      add_pose_block(H_, t, h, Hht.transpose());
-      add_pose_vector(b_, h, w * J.d_host.transpose() * r);
-      add_pose_vector(b_, t, w * J.d_target.transpose() * r);
-      for (const int fr : {h, t}) {
-        if ((s.frame_mask & (1u << fr)) == 0) s.g[static_cast<std::size_t>(fr)].setZero();
-        s.frame_mask |= 1u << fr;
+      const Matrix26d wJh = w * J.d_host;
+      const Matrix26d wJt = w * J.d_target;
+      block(h, h).noalias() += wJh.transpose() * J.d_host;
+      block(t, t).noalias() += wJt.transpose() * J.d_target;
+      // Upper triangle only: the block in the earlier frame's row.
+      if (h < t) {
+        block(h, t).noalias() += wJh.transpose() * J.d_target;
+      } else {
+        block(t, h).noalias() += wJt.transpose() * J.d_host;
       }
-      s.g[static_cast<std::size_t>(h)] += w * J.d_host.transpose() * J.d_rho;
-      s.g[static_cast<std::size_t>(t)] += w * J.d_target.transpose() * J.d_rho;
+      b_pose_direct_[static_cast<std::size_t>(h)].noalias() += J.d_host.transpose() * wr;
+      b_pose_direct_[static_cast<std::size_t>(t)].noalias() += J.d_target.transpose() * wr;
+      touch(h);
+      touch(t);
+      s.g[static_cast<std::size_t>(h)].noalias() += J.d_host.transpose() * wJr;
+      s.g[static_cast<std::size_t>(t)].noalias() += J.d_target.transpose() * wJr;
     }
     s.H_ll += w * J.d_rho.squaredNorm();
-    s.b_l += w * J.d_rho.dot(r);
-  }
-  if (!jacobians || s.frame_mask == 0) return cost;
-  // Schur complement of the inverse depth: H -= g g^T / H_ll, b -= g b_l / H_ll (LM-damped H_ll).
-  s.H_ll = s.H_ll * (1.0 + lambda) + kRhoDamping;
-  const double inv = 1.0 / s.H_ll;
-  for (int a = 0; a < frames_; ++a) {
-    if ((s.frame_mask & (1u << a)) == 0) continue;
-    const Vector6d& ga = s.g[static_cast<std::size_t>(a)];
-    add_pose_vector(b_, a, -inv * s.b_l * ga);
-    for (int c = 0; c < frames_; ++c) {
-      if ((s.frame_mask & (1u << c)) == 0) continue;
-      add_pose_block(H_, a, c, -inv * ga * s.g[static_cast<std::size_t>(c)].transpose());
-    }
+    s.b_l += wr.dot(J.d_rho);
   }
   return cost;
 }
 
-double SlidingWindowSmoother::linearize(double lambda, Scope scope) {
+double SlidingWindowSmoother::linearize(Scope scope) {
   const int D = kStateDim * frames_;
-  H_.topLeftCorner(D, D).setZero();
-  b_.head(D).setZero();
-  Eigen::Ref<Eigen::MatrixXd> H = H_;
-  Eigen::Ref<Eigen::VectorXd> b = b_;
+  prepare_targets();
+  H_fixed_.topLeftCorner(D, D).setZero();
+  b_fixed_.head(D).setZero();
+  for (int a = 0; a < frames_; ++a) {
+    b_pose_direct_[static_cast<std::size_t>(a)].setZero();
+    for (int c = a; c < frames_; ++c) H_pose_direct_[static_cast<std::size_t>(a * kMaxWindowFrames + c)].setZero();
+  }
+  Eigen::Ref<Eigen::MatrixXd> H = H_fixed_;
+  Eigen::Ref<Eigen::VectorXd> b = b_fixed_;
   double cost = prior_.evaluate(states_.data(), &H, &b);
   const int last_imu = scope == Scope::kOldestFrame ? std::min(frames_ - 1, 1) : frames_ - 1;
   for (int k = 1; k <= last_imu; ++k) {
@@ -432,22 +444,88 @@ double SlidingWindowSmoother::linearize(double lambda, Scope scope) {
     const Matrix15d Jti_O = imu_lin_.d_state_i.transpose() * imu_lin_.information;
     const Matrix15d Jtj_O = imu_lin_.d_state_j.transpose() * imu_lin_.information;
     const int i0 = kStateDim * (k - 1), j0 = kStateDim * k;
-    H_.block<kStateDim, kStateDim>(i0, i0) += Jti_O * imu_lin_.d_state_i;
-    H_.block<kStateDim, kStateDim>(j0, j0) += Jtj_O * imu_lin_.d_state_j;
-    H_.block<kStateDim, kStateDim>(i0, j0) += Jti_O * imu_lin_.d_state_j;
-    H_.block<kStateDim, kStateDim>(j0, i0) += Jtj_O * imu_lin_.d_state_i;
-    b_.segment<kStateDim>(i0) += Jti_O * imu_lin_.residual;
-    b_.segment<kStateDim>(j0) += Jtj_O * imu_lin_.residual;
+    H_fixed_.block<kStateDim, kStateDim>(i0, i0).noalias() += Jti_O * imu_lin_.d_state_i;
+    H_fixed_.block<kStateDim, kStateDim>(j0, j0).noalias() += Jtj_O * imu_lin_.d_state_j;
+    const Matrix15d Hij = Jti_O * imu_lin_.d_state_j;
+    H_fixed_.block<kStateDim, kStateDim>(i0, j0) += Hij;
+    H_fixed_.block<kStateDim, kStateDim>(j0, i0) += Hij.transpose();
+    b_fixed_.segment<kStateDim>(i0).noalias() += Jti_O * imu_lin_.residual;
+    b_fixed_.segment<kStateDim>(j0).noalias() += Jtj_O * imu_lin_.residual;
   }
+  linearized_count_ = 0;
   for (int l = 0; l < landmark_count_; ++l) {
     const Landmark& lm = landmarks_[static_cast<std::size_t>(l)];
     if (!lm.active || (scope == Scope::kOldestFrame && lm.host != 0)) continue;
-    cost += landmark_terms(l, true, lambda);
+    cost += landmark_terms(l, true);
+    if (schur_[static_cast<std::size_t>(l)].frame_mask != 0) linearized_[static_cast<std::size_t>(linearized_count_++)] = l;
   }
   return cost;
 }
 
+// Adds the pose system (upper blocks, mirrored) into the [rot, pos] rows and columns of H_, b_.
+void SlidingWindowSmoother::scatter_pose_system() {
+  for (int a = 0; a < frames_; ++a) {
+    const int ra = kStateDim * a;
+    const Vector6d& v = b_pose_[static_cast<std::size_t>(a)];
+    b_.segment<3>(ra + kRot) += v.head<3>();
+    b_.segment<3>(ra + kPos) += v.tail<3>();
+    for (int c = a; c < frames_; ++c) {
+      const int rc = kStateDim * c;
+      const Matrix6d& M = pose_block(a, c);
+      H_.block<3, 3>(ra + kRot, rc + kRot) += M.block<3, 3>(0, 0);
+      H_.block<3, 3>(ra + kRot, rc + kPos) += M.block<3, 3>(0, 3);
+      H_.block<3, 3>(ra + kPos, rc + kRot) += M.block<3, 3>(3, 0);
+      H_.block<3, 3>(ra + kPos, rc + kPos) += M.block<3, 3>(3, 3);
+      if (c == a) continue;
+      H_.block<3, 3>(rc + kRot, ra + kRot) += M.block<3, 3>(0, 0).transpose();
+      H_.block<3, 3>(rc + kPos, ra + kRot) += M.block<3, 3>(0, 3).transpose();
+      H_.block<3, 3>(rc + kRot, ra + kPos) += M.block<3, 3>(3, 0).transpose();
+      H_.block<3, 3>(rc + kPos, ra + kPos) += M.block<3, 3>(3, 3).transpose();
+    }
+  }
+}
+
+void SlidingWindowSmoother::assemble(double lambda) {
+  const int D = kStateDim * frames_;
+  for (int a = 0; a < frames_; ++a) {
+    b_pose_[static_cast<std::size_t>(a)] = b_pose_direct_[static_cast<std::size_t>(a)];
+    for (int c = a; c < frames_; ++c) pose_block(a, c) = H_pose_direct_[static_cast<std::size_t>(a * kMaxWindowFrames + c)];
+  }
+  // Schur complement of each inverse depth: H -= g g^T / H_ll, b -= g b_l / H_ll, over the upper
+  // triangle of the frames the landmark touches. H_ll carries the LM damping of the depth.
+  std::array<int, kMaxWindowFrames> touched{};
+  for (int k = 0; k < linearized_count_; ++k) {
+    LandmarkSchur& s = schur_[static_cast<std::size_t>(linearized_[static_cast<std::size_t>(k)])];
+    s.H_ll_damped = s.H_ll * (1.0 + lambda) + kRhoDamping;
+    const double inv = 1.0 / s.H_ll_damped;
+    int n = 0;
+    for (int a = 0; a < frames_; ++a) {
+      if ((s.frame_mask & (1u << a)) != 0) touched[static_cast<std::size_t>(n++)] = a;
+    }
+    for (int i = 0; i < n; ++i) {
+      const int a = touched[static_cast<std::size_t>(i)];
+      const Vector6d ga = inv * s.g[static_cast<std::size_t>(a)];
+      b_pose_[static_cast<std::size_t>(a)] -= s.b_l * ga;
+      for (int j = i; j < n; ++j) {
+        const int c = touched[static_cast<std::size_t>(j)];
+        pose_block(a, c).noalias() -= ga * s.g[static_cast<std::size_t>(c)].transpose();
+      }
+    }
+  }
+  H_.topLeftCorner(D, D) = H_fixed_.topLeftCorner(D, D);
+  b_.head(D) = b_fixed_.head(D);
+  scatter_pose_system();
+}
+
+void SlidingWindowSmoother::prepare_targets() {
+  for (int k = 0; k < frames_; ++k) {
+    targets_[static_cast<std::size_t>(2 * k)] = make_reprojection_target(pose(k), T_i_c0_);
+    if (stereo_) targets_[static_cast<std::size_t>(2 * k + 1)] = make_reprojection_target(pose(k), T_i_c1_);
+  }
+}
+
 double SlidingWindowSmoother::evaluate_cost() {
+  prepare_targets();
   double cost = prior_.evaluate(states_.data());
   for (int k = 1; k < frames_; ++k) {
     cost += 0.5 * linearize_imu_factor(preintegrations_[static_cast<std::size_t>(k)], noise_,
@@ -455,18 +533,28 @@ double SlidingWindowSmoother::evaluate_cost() {
                                        false);
   }
   for (int l = 0; l < landmark_count_; ++l) {
-    if (landmarks_[static_cast<std::size_t>(l)].active) cost += landmark_terms(l, false, 0.0);
+    if (landmarks_[static_cast<std::size_t>(l)].active) cost += landmark_terms(l, false);
   }
   return cost;
 }
 
 void SlidingWindowSmoother::optimize(SmootherUpdate& u) {
   const int D = kStateDim * frames_;
-  double lambda = 1e-4;
-  double cost = linearize(lambda, Scope::kAll);
+  double lambda = kInitialLambda;
+  double cost = linearize(Scope::kAll);
+  assemble(lambda);
   u.cost_before = cost;
+  auto iteration_start = std::chrono::steady_clock::now();
+  std::chrono::steady_clock::duration last_iteration{0};
   for (int it = 0; it < config_.max_iterations; ++it) {
-    if (it > 0 && std::chrono::steady_clock::now() > deadline_) break;
+    const auto now = std::chrono::steady_clock::now();
+    if (it > 0) {
+      last_iteration = now - iteration_start;
+      // Do not start an iteration that would end after the budget (it takes about as long as the
+      // last one did).
+      if (now + last_iteration > deadline_) break;
+    }
+    iteration_start = now;
     ++u.iterations;
     // (H + lambda diag(H)) dx = -b, in place on A_ (no allocation: LLT over a Ref).
     A_.topLeftCorner(D, D) = H_.topLeftCorner(D, D);
@@ -475,7 +563,7 @@ void SlidingWindowSmoother::optimize(SmootherUpdate& u) {
     Eigen::LLT<Eigen::Ref<Eigen::MatrixXd>> llt(A);
     if (llt.info() != Eigen::Success) {
       lambda *= 10.0;
-      cost = linearize(lambda, Scope::kAll);
+      assemble(lambda);  // same linearisation, more damping
       continue;
     }
     auto dx = dx_.head(D);
@@ -484,39 +572,44 @@ void SlidingWindowSmoother::optimize(SmootherUpdate& u) {
     if (!dx.allFinite()) break;
     // Back up, step (frames, then depths by back-substitution), evaluate.
     for (int k = 0; k < frames_; ++k) states_backup_[static_cast<std::size_t>(k)] = states_[static_cast<std::size_t>(k)];
-    for (int l = 0; l < landmark_count_; ++l) {
+    for (int k = 0; k < linearized_count_; ++k) {
+      const int l = linearized_[static_cast<std::size_t>(k)];
       Landmark& lm = landmarks_[static_cast<std::size_t>(l)];
-      rho_backup_[static_cast<std::size_t>(l)] = lm.rho;
-      if (!lm.active) continue;
+      rho_backup_[static_cast<std::size_t>(k)] = lm.rho;
       const LandmarkSchur& s = schur_[static_cast<std::size_t>(l)];
-      if (s.frame_mask == 0) continue;
       double g_dx = 0.0;
       for (int a = 0; a < frames_; ++a) {
         if ((s.frame_mask & (1u << a)) != 0) g_dx += s.g[static_cast<std::size_t>(a)].dot(pose_part(dx_, a));
       }
-      lm.rho += -(s.b_l + g_dx) / s.H_ll;
+      lm.rho += -(s.b_l + g_dx) / s.H_ll_damped;
     }
     for (int k = 0; k < frames_; ++k) state_plus(states_[static_cast<std::size_t>(k)], dx_.segment<kStateDim>(kStateDim * k));
     const double new_cost = evaluate_cost();
     if (std::isfinite(new_cost) && new_cost < cost) {
       const double decrease = cost - new_cost;
-      lambda = std::max(lambda / 3.0, 1e-8);
-      cost = linearize(lambda, Scope::kAll);
+      lambda = std::max(lambda / 3.0, kMinLambda);
+      cost = linearize(Scope::kAll);
       // Converged: the cost barely moves, or the step is below 0.01 mm / 0.01 mrad (the noise floor
       // of a window is far above either).
       if (decrease < kMinRelativeDecrease * new_cost || dx.lpNorm<Eigen::Infinity>() < kMinStep) break;
+      if (it + 1 < config_.max_iterations) assemble(lambda);
     } else {
+      // Rejected: back to the linearisation point, whose linearisation is still stored; only the
+      // damping changes.
       for (int k = 0; k < frames_; ++k) states_[static_cast<std::size_t>(k)] = states_backup_[static_cast<std::size_t>(k)];
-      for (int l = 0; l < landmark_count_; ++l) landmarks_[static_cast<std::size_t>(l)].rho = rho_backup_[static_cast<std::size_t>(l)];
+      for (int k = 0; k < linearized_count_; ++k) {
+        landmarks_[static_cast<std::size_t>(linearized_[static_cast<std::size_t>(k)])].rho = rho_backup_[static_cast<std::size_t>(k)];
+      }
       lambda *= 10.0;
-      if (lambda > 1e6) break;
-      cost = linearize(lambda, Scope::kAll);
+      if (lambda > kMaxLambda) break;
+      if (it + 1 < config_.max_iterations) assemble(lambda);
     }
   }
   u.cost_after = cost;
 }
 
 void SlidingWindowSmoother::remove_outliers(SmootherUpdate& u) {
+  prepare_targets();
   const double max_sq = (kOutlierFactor * huber_k_) * (kOutlierFactor * huber_k_);
   for (int li = 0; li < landmark_count_; ++li) {
     Landmark& l = landmarks_[static_cast<std::size_t>(li)];
@@ -524,42 +617,53 @@ void SlidingWindowSmoother::remove_outliers(SmootherUpdate& u) {
     if (!(l.rho > 1.0 / kMaxDepthM && l.rho < 1.0 / kMinDepthM)) {
       l.active = false;  // diverged depth: triangulate again from scratch
       l.rho = 0.0;
+      linearization_current_ = false;
       continue;
     }
-    const BodyPose host = pose(l.host);
+    const ReprojectionHost host = make_reprojection_host(pose(l.host), T_i_c0_, l.bearing_h, l.rho);
     int kept = 0;
     for (int o = 0; o < l.observation_count; ++o) {
       const LandmarkObservation ob = l.observations[static_cast<std::size_t>(o)];
       bool keep = true;
       if (!(ob.frame == l.host && ob.camera == 0)) {
         Eigen::Vector2d r;
-        keep = inverse_depth_reprojection(host, pose(ob.frame), T_i_c0_, T_i_c(ob.camera), l.bearing_h, l.rho, ob.xy, r);
+        keep = inverse_depth_reprojection(host, target(ob.frame, ob.camera), ob.xy, r);
         keep = keep && (r.x() * fx_) * (r.x() * fx_) + (r.y() * fy_) * (r.y() * fy_) <= max_sq;
       }
       if (keep) {
         l.observations[static_cast<std::size_t>(kept++)] = ob;
       } else {
         ++u.outlier_observations;
+        linearization_current_ = false;
       }
     }
     l.observation_count = kept;
-    if (kept < 2) l.active = false;
+    if (kept < 2) {
+      l.active = false;
+      linearization_current_ = false;
+    }
   }
 }
 
 void SlidingWindowSmoother::update_newest_covariance() {
+  // The marginal covariance of the last state is the inverse of the Schur complement of all other
+  // states onto it. With H = L L^T (L lower triangular, the newest state last) that Schur complement
+  // is L_nn L_nn^T, L_nn the bottom-right 15x15 block of L (block Cholesky: H_nn = L_nr L_nr^T +
+  // L_nn L_nn^T and L_nr L_nr^T = H_nr H_rr^-1 H_rn). So Cov = L_nn^-T L_nn^-1: one factorisation
+  // and a 15x15 triangular inverse, no solve over the whole window.
   const int D = kStateDim * frames_;
-  linearize(0.0, Scope::kAll);
+  // optimize() leaves the linearisation at the final estimate stored; only an outlier removal since
+  // makes it stale.
+  if (!linearization_current_) linearize(Scope::kAll);
+  assemble(0.0);
   A_.topLeftCorner(D, D) = H_.topLeftCorner(D, D);
   for (int i = 0; i < D; ++i) A_(i, i) += 1e-9;
   Eigen::Ref<Eigen::MatrixXd> A = A_.topLeftCorner(D, D);
   Eigen::LLT<Eigen::Ref<Eigen::MatrixXd>> llt(A);
   if (llt.info() != Eigen::Success) return;  // keep the previous one
-  auto cols = covariance_columns_.topRows(D);
-  cols.setZero();
-  cols.bottomRows<kStateDim>().setIdentity();
-  llt.solveInPlace(cols);
-  newest_covariance_ = cols.bottomRows<kStateDim>();
+  Matrix15d L_nn_inv = Matrix15d::Identity();
+  A_.block<kStateDim, kStateDim>(D - kStateDim, D - kStateDim).triangularView<Eigen::Lower>().solveInPlace(L_nn_inv);
+  newest_covariance_.noalias() = L_nn_inv.transpose() * L_nn_inv;
   newest_covariance_ = 0.5 * (newest_covariance_ + newest_covariance_.transpose()).eval();
 }
 
@@ -591,7 +695,8 @@ void SlidingWindowSmoother::marginalize_oldest() {
   // The part of the cost that touches frame 0: the prior, the IMU factor 0-1 and the landmarks
   // hosted in frame 0 (with their depths eliminated), linearised at the current estimate; then
   // frame 0 itself is eliminated by the Schur complement inside the prior.
-  linearize(0.0, Scope::kOldestFrame);
+  linearize(Scope::kOldestFrame);
+  assemble(0.0);
   prior_.set(frames_, H_, b_, states_.data());
   prior_.marginalize_frame(0);
   remove_frame_from_landmarks(0);

@@ -11,6 +11,16 @@
 // Each iteration eliminates the inverse depths by the Schur complement (one scalar per landmark, so
 // the reduced camera system over the 15 N frame states is dense and small: 165 x 165 for N = 11),
 // solves it by Cholesky and back-substitutes the depths.
+// Cost of an update (see tests/vio_core/smoother_bench for the figures): the reprojection terms and
+// each landmark's Schur complement are accumulated over the [rot, pos] 6-vector of each frame in
+// fixed-size 6x6 blocks, upper triangle only, and scattered into the dense system once; the
+// linearisation is kept apart from the LM damping, so a rejected step only re-eliminates the depths
+// with the new damping and solves again. The iterations stop on a relative cost decrease below 1e-5
+// or a step below 1e-5, at SmootherConfig::max_iterations (a hard cap), or when the next iteration
+// would end past SmootherConfig::time_budget_ms (predicted from the duration of the last one; the
+// first iteration always runs).
+// The newest state's covariance comes from one more Cholesky factorisation at the final estimate:
+// the bottom-right 15x15 block of the factor is all it needs.
 // Window management after each update (VINS-Mono's two marginalisation strategies): when the window
 // is full and the second-newest frame is not a keyframe, it is dropped (its IMU interval merges into
 // the next one, its observations are discarded); otherwise the oldest frame is marginalised into the
@@ -19,6 +29,7 @@
 // Real time: every store (frames, landmarks, the dense system, the prior) is sized for the largest
 // window in the constructor; add_imu and add_frame allocate nothing (tests/vio_core/
 // smoother_alloc_test counts). Not thread-safe: one thread feeds it.
+#include <array>
 #include <chrono>
 #include <cstdint>
 #include <vector>
@@ -106,11 +117,14 @@ class SlidingWindowSmoother {
   const ImuNoise& effective_noise() const { return noise_; }
 
  private:
+  using Matrix6d = Eigen::Matrix<double, 6, 6>;
+  using Vector6d = Eigen::Matrix<double, 6, 1>;
   struct LandmarkSchur {
-    double H_ll = 0.0;
+    double H_ll = 0.0;         // undamped
+    double H_ll_damped = 0.0;  // as eliminated by the last assemble()
     double b_l = 0.0;
     uint32_t frame_mask = 0;
-    std::array<Eigen::Matrix<double, 6, 1>, kMaxWindowFrames> g;  // H_{pose_f, rho}
+    std::array<Vector6d, kMaxWindowFrames> g;  // H_{pose_f, rho}
   };
   enum class Scope { kAll, kOldestFrame };
 
@@ -121,9 +135,13 @@ class SlidingWindowSmoother {
   void triangulate_inactive(SmootherUpdate& u);
   bool triangulate(const Landmark& l, double& rho) const;
   void optimize(SmootherUpdate& u);
-  double linearize(double lambda, Scope scope);
+  // Linearises every factor at the current estimate (H_fixed_, the direct pose system, schur_) and
+  // returns the cost; assemble() then forms the reduced system H_, b_ for a damping lambda (LM
+  // damping only changes the depth elimination, so a rejected step does not linearise again).
+  double linearize(Scope scope);
+  void assemble(double lambda);
   double evaluate_cost();
-  double landmark_terms(int l, bool jacobians, double lambda);
+  double landmark_terms(int l, bool jacobians);
   void remove_outliers(SmootherUpdate& u);
   void manage_window(SmootherUpdate& u);
   bool drop_frame(int k);
@@ -132,6 +150,14 @@ class SlidingWindowSmoother {
   void shift_frames_down(int k);
   void compact_landmarks();
   void update_newest_covariance();
+  Matrix6d& pose_block(int a, int c) { return H_pose_[static_cast<std::size_t>(a * kMaxWindowFrames + c)]; }
+  void scatter_pose_system();
+  // The target-camera part of the reprojection (inverse_depth_reprojection.hpp) of every frame and
+  // camera at the current estimate.
+  void prepare_targets();
+  const ReprojectionTarget& target(int frame, int camera) const {
+    return targets_[static_cast<std::size_t>(2 * frame + camera)];
+  }
   int find_landmark(uint64_t id) const;
   BodyPose pose(int k) const;
   const Eigen::Isometry3d& T_i_c(int camera) const { return camera == 0 ? T_i_c0_ : T_i_c1_; }
@@ -159,7 +185,17 @@ class SlidingWindowSmoother {
 
   Eigen::MatrixXd H_, A_;
   Eigen::VectorXd b_, dx_;
-  Eigen::MatrixXd covariance_columns_;
+  // The reprojection part of the system over the [rot, pos] 6-vector of each frame, depths already
+  // eliminated, in fixed-size blocks: [a * kMaxWindowFrames + c] for a <= c only (upper triangle).
+  // Scattered into H_ once per linearisation instead of per landmark.
+  std::vector<Matrix6d> H_pose_, H_pose_direct_;  // with / without the depths' Schur complements
+  std::vector<Vector6d> b_pose_, b_pose_direct_;
+  Eigen::MatrixXd H_fixed_;  // prior and IMU factors
+  Eigen::VectorXd b_fixed_;
+  std::array<ReprojectionTarget, 2 * kMaxWindowFrames> targets_;
+  std::vector<int> linearized_;  // landmarks in the last linearisation (with at least one term)
+  int linearized_count_ = 0;
+  bool linearization_current_ = false;  // the stored linearisation is at the current estimate
   ImuFactorLinearization imu_lin_;
   Matrix15d newest_covariance_ = Matrix15d::Identity();
   std::chrono::steady_clock::time_point deadline_;

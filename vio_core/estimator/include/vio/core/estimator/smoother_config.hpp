@@ -5,8 +5,10 @@ namespace vio::core {
 
 struct SmootherConfig {
   int window_keyframes = 10;          // keyframes kept in the window (plus the newest frame)
-  int max_iterations = 6;             // Gauss-Newton / LM iterations per update
-  double time_budget_ms = 40.0;       // an update stops iterating once it has used this much
+  int max_iterations = 6;             // Gauss-Newton / LM iterations per update (hard cap)
+  // An update starts no iteration that would end after this much time since it began (each is
+  // predicted to take as long as the last one); the first iteration always runs.
+  double time_budget_ms = 40.0;
   double keyframe_parallax_px = 10.0; // mean parallax to the last keyframe that makes a new keyframe
   int keyframe_min_tracks = 40;       // fewer tracked features than this also makes a keyframe
   // A frame this long after the last keyframe is a keyframe whatever its parallax, so a parked robot
