@@ -16,9 +16,10 @@ namespace {
 constexpr std::size_t kHistory = 1024;
 // Poses waiting for the trajectory writer: 80 s at 200 Hz, far more than the writer's period.
 constexpr std::size_t kPoseRing = 16384;
-// wait_for_bus: a log bus drains its ring to a file; 100 x 100 us covers a slow disk flush.
+// wait_for_bus: a log bus drains its ring to a file; up to 1 s (10000 x 100 us) covers a slow disk
+// flush and a writer thread kept off the CPU on a loaded machine (10 ms did not, under load).
 constexpr std::int64_t kBusRetryNs = 100 * rt::kNsPerUs;
-constexpr int kMaxBusRetries = 100;
+constexpr int kMaxBusRetries = 10000;
 
 core::ImuMeasurement to_measurement(const hal::ImuSample& s) {
   core::ImuMeasurement m;
