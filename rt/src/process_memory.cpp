@@ -380,6 +380,13 @@ std::string set_default_thread_stack_kib(std::size_t kib) {
   const std::size_t page = page_size();
   const std::size_t bytes = (kib * 1024 + page - 1) / page * page;
   const std::string what = "default thread stack of " + std::to_string(kib) + " KiB";
+#if defined(__SANITIZE_THREAD__)
+  // ThreadSanitizer's pthread_create refuses (EINVAL) every thread created without attributes once
+  // the default has been changed (std::thread included; seen with GCC 12's libtsan, glibc 2.36):
+  // a TSan build keeps glibc's default rather than lose its threads.
+  (void)bytes;
+  return what + " not applied: ThreadSanitizer build (its pthread_create refuses threads under a changed default)";
+#endif
   if (bytes < static_cast<std::size_t>(PTHREAD_STACK_MIN)) {
     return what + " refused: below PTHREAD_STACK_MIN (" + std::to_string(PTHREAD_STACK_MIN / 1024) + " KiB)";
   }

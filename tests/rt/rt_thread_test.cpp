@@ -378,6 +378,10 @@ TEST(RtThread, PrefaultLargerThanTheStackIsRefused) {
 }
 
 TEST(ProcessMemory, DefaultThreadStackAppliesToStdThread) {
+#if defined(__SANITIZE_THREAD__)
+  EXPECT_NE(vio::rt::set_default_thread_stack_kib(384), "") << "a TSan build must refuse (its pthread_create would fail)";
+  GTEST_SKIP() << "ThreadSanitizer's pthread_create refuses threads under a changed default stack size";
+#endif
   const std::size_t before = vio::rt::default_thread_stack_kib();
   ASSERT_GT(before, 0U);
   ASSERT_EQ(vio::rt::set_default_thread_stack_kib(384), "");
