@@ -64,7 +64,7 @@ void validate(const Adis16448Config& c) {
 
 Adis16448RegisterTable adis16448_register_table(const Adis16448Config& c) {
   validate(c);
-  const auto sens = static_cast<std::uint16_t>((range_code(c.gyro_range_dps) << ar::SENS_AVG_RANGE_SHIFT) | c.filter_log2);
+  const auto sens = static_cast<std::uint16_t>((static_cast<std::uint32_t>(range_code(c.gyro_range_dps)) << ar::SENS_AVG_RANGE_SHIFT) | c.filter_log2);
   const auto smpl = static_cast<std::uint16_t>((c.decimation_log2 << ar::SMPL_PRD_D_SHIFT) | ar::SMPL_PRD_INTERNAL_CLOCK);
   const std::uint16_t crc = c.burst_crc ? ar::MSC_CTRL_BURST_CRC : 0;
   const auto msc_set = static_cast<std::uint16_t>(ar::MSC_CTRL_DR_ENABLE | ar::MSC_CTRL_DR_ACTIVE_HIGH | crc);

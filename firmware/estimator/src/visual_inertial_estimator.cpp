@@ -34,8 +34,6 @@ VisualInertialEstimator::VisualInertialEstimator(const VisualInertialEstimatorCo
                                                  const core::CameraCalibration* cam1)
     : config_(config),
       noise_(noise),
-      cam0_(cam0),
-      stereo_(cam1 != nullptr),
       out_(out),
       initializer_(with_gauge(config.static_init), noise),
       smoother_(config.smoother, noise, cam0, cam1),

@@ -123,8 +123,6 @@ class VisualInertialEstimator final : public SampleSink {
 
   VisualInertialEstimatorConfig config_;
   core::ImuNoise noise_;
-  core::CameraCalibration cam0_;
-  bool stereo_ = false;
   rt::LatestValue<StateSnapshot>& out_;
   core::StaticInitializer initializer_;
   core::SlidingWindowSmoother smoother_;
