@@ -409,10 +409,18 @@ std::size_t default_thread_stack_kib() {
   return bytes / 1024;
 }
 
+#if defined(__SANITIZE_ADDRESS__)
+constexpr bool kSanitizerAllocator = true;
+#else
+constexpr bool kSanitizerAllocator = false;
+#endif
+
 std::string set_malloc_arena_max(int arenas) {
   if (arenas < 1) return "malloc arena limit " + std::to_string(arenas) + " refused: must be at least 1";
   if (::mallopt(M_ARENA_MAX, arenas) != 1) {
-    return "mallopt(M_ARENA_MAX, " + std::to_string(arenas) + ") refused";
+    // AddressSanitizer's allocator replaces glibc's and refuses every mallopt() option.
+    return "mallopt(M_ARENA_MAX, " + std::to_string(arenas) + ") refused" +
+           (kSanitizerAllocator ? " (a sanitizer's allocator replaces glibc malloc in this build)" : "");
   }
   return {};
 }

@@ -401,7 +401,12 @@ TEST(ProcessMemory, DefaultThreadStackAppliesToStdThread) {
 }
 
 TEST(ProcessMemory, MallocArenaMax) {
-  EXPECT_EQ(vio::rt::set_malloc_arena_max(4), "");
+  if (vio::rt::test::kAsan) {
+    // AddressSanitizer's allocator refuses mallopt(): the refusal must say so.
+    EXPECT_NE(vio::rt::set_malloc_arena_max(4).find("sanitizer"), std::string::npos);
+  } else {
+    EXPECT_EQ(vio::rt::set_malloc_arena_max(4), "");
+  }
   EXPECT_FALSE(vio::rt::set_malloc_arena_max(0).empty());
 }
 
