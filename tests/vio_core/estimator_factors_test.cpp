@@ -140,7 +140,9 @@ TEST(InverseDepthReprojection, PreparedHostAndTargetGiveTheSameResidualAndJacobi
     EXPECT_LT((J.d_rho - J_ref.d_rho).norm(), 1e-10 * (1.0 + J_ref.d_rho.norm())) << "trial " << trial;
     Eigen::Vector2d r_cost;
     ASSERT_TRUE(inverse_depth_reprojection(h, t, obs, r_cost));
-    EXPECT_EQ(r_cost, r);
+    // The same residual without Jacobians; not bit-equal everywhere (aarch64's fused multiply-adds
+    // contract the two paths differently).
+    EXPECT_LT((r_cost - r).norm(), 1e-14 * (1.0 + r.norm())) << "trial " << trial;
   }
   EXPECT_GT(compared, 25);  // most random points are in front of the target camera
   // Behind the target camera: both refuse.
