@@ -29,6 +29,12 @@ const fs::path kBinary = VIO_FIRMWARE_BIN;
 const fs::path kSourceDir = VIO_SOURCE_DIR;
 const fs::path kDataset = fs::path(VIO_SHARED_DATA_DIR) / "euroc_micro_v101";
 
+#if defined(__SANITIZE_THREAD__) || defined(__SANITIZE_ADDRESS__)
+constexpr long kSlowdown = 4;
+#else
+constexpr long kSlowdown = 1;
+#endif
+
 std::size_t count_lines(const fs::path& p) {
   std::ifstream in(p);
   std::size_t n = 0;
@@ -73,18 +79,22 @@ TEST(FirmwareProcess, SystemdNotifyUsr1StatsAndSigtermStop) {
   const fs::path stats = dir / "stats.json";
   const fs::path tum = dir / "traj.tum";
   const fs::path can = dir / "can.log";
-  // WatchdogSec=1 s: a ping every 0.5 s.
+  // WatchdogSec=1 s: a ping every 0.5 s. A sanitizer build runs the front end tens of times slower (a
+  // frame can take most of a second under ThreadSanitizer), which a 1 s watchdog rightly calls a
+  // stall: there the watchdog and the observation window are 4 times as long.
+  const long watchdog_ms = 1000L * kSlowdown;
   const pid_t pid = spawn({"--replay", kDataset.string(), "--speed", "1", "--stats-out", stats.string(), "--trajectory-out",
                            tum.string(), "--can-log", can.string(), "--quiet"},
-                          {"NOTIFY_SOCKET=" + systemd.name(), "WATCHDOG_USEC=1000000"}, dir / "stderr.txt");
+                          {"NOTIFY_SOCKET=" + systemd.name(), "WATCHDOG_USEC=" + std::to_string(watchdog_ms * 1000)},
+                          dir / "stderr.txt");
   ASSERT_GT(pid, 0);
   std::vector<std::string> log;
   const std::string ready = systemd.wait_for("READY=1", 10'000, log);
   ASSERT_NE(ready, "") << "no READY=1; stderr: " << read_file(dir / "stderr.txt");
   EXPECT_NE(ready.find("STATUS=replaying"), std::string::npos) << ready;
 
-  // Watchdog pings while the threads run (3 in 1.7 s).
-  std::this_thread::sleep_for(std::chrono::milliseconds(1700));
+  // Watchdog pings while the threads run (3 in 1.7 watchdog intervals).
+  std::this_thread::sleep_for(std::chrono::milliseconds(watchdog_ms * 17 / 10));
   systemd.drain(log, 100);
   std::size_t pings = 0;
   for (const auto& m : log) pings += m.find("WATCHDOG=1") != std::string::npos ? 1 : 0;
@@ -103,8 +113,19 @@ TEST(FirmwareProcess, SystemdNotifyUsr1StatsAndSigtermStop) {
   EXPECT_NE(live.find("\"latency_imu_to_can_us\""), std::string::npos);
   EXPECT_EQ(::waitpid(pid, nullptr, WNOHANG), 0) << "SIGUSR1 must not stop it";
 
+  // Poses start once the estimator has initialised (about 1.5 s of sensor time on this dataset, later
+  // when its frames queue behind a slow build): ask for the statistics until more than 100 are out,
+  // then stop it, so that the flush below has something to flush.
+  double poses_live = 0.0;
+  for (int k = 0; k < 300 && poses_live <= 100.0; ++k) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(100));
+    ASSERT_EQ(::kill(pid, SIGUSR1), 0);
+    std::this_thread::sleep_for(std::chrono::milliseconds(100));
+    if (fs::exists(stats)) poses_live = json_number(read_file(stats), "poses_out");
+  }
+  EXPECT_GT(poses_live, 100.0) << "fewer than 100 poses after 60 s; stderr: " << read_file(dir / "stderr.txt");
+
   // SIGTERM: clean stop, flush, exit 0, STOPPING=1, final statistics.
-  std::this_thread::sleep_for(std::chrono::milliseconds(300));
   ASSERT_EQ(::kill(pid, SIGTERM), 0);
   EXPECT_EQ(wait_exit(pid, 10'000), 0) << read_file(dir / "stderr.txt");
   EXPECT_NE(systemd.wait_for("STOPPING=1", 1000, log), "");
