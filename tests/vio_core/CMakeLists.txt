@@ -58,4 +58,7 @@ vio_add_test(smoother_scenario_test LABELS unit SOURCES smoother_scenario_test.c
 # Links the operator new/delete replacement: keep it in its own executable.
 vio_add_test(smoother_alloc_test LABELS unit SOURCES smoother_alloc_test.cpp
   LIBS vio::core_estimator vio::rt_alloc_guard TIMEOUT 900)
+# The moving start: rotation-aided SfM, visual-inertial alignment, the initializer into the smoother.
+vio_add_test(visual_inertial_init_test LABELS unit SOURCES visual_inertial_init_test.cpp
+  LIBS vio::core_estimator vio::rt_alloc_guard)
 vio_add_test(frontend_frozen_frame_test LABELS unit SOURCES frontend_frozen_frame_test.cpp LIBS vio::core_frontend)

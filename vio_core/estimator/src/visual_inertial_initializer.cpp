@@ -1,0 +1,136 @@
+#include "vio/core/estimator/visual_inertial_initializer.hpp"
+
+#include <algorithm>
+#include <stdexcept>
+#include <string>
+
+#include "vio/core/imu/tilt.hpp"
+
+namespace vio::core {
+
+VisualInertialInitializer::VisualInertialInitializer(const VisualInertialInitializerConfig& config, const ImuNoise& noise,
+                                                     const CameraCalibration& cam0, const Eigen::Vector3d& g_w)
+    : config_(config),
+      R_i_c_(cam0.T_i_c.linear()),
+      p_i_c_(cam0.T_i_c.translation()),
+      g_norm_(g_w.norm()),
+      sfm_(config.sfm),
+      preintegrator_(noise, g_w),
+      scratch_(static_cast<std::size_t>(config.sfm.max_features)) {
+  if (config.sfm.max_frames > kAlignmentMaxFrames) {
+    throw std::invalid_argument("visual-inertial initialisation: sfm.max_frames " + std::to_string(config.sfm.max_frames) +
+                                " exceeds " + std::to_string(kAlignmentMaxFrames));
+  }
+  if (config.min_frames < 3 || config.min_frames > config.sfm.max_frames) {
+    throw std::invalid_argument("visual-inertial initialisation: min_frames " + std::to_string(config.min_frames) +
+                                "; expected 3 .. sfm.max_frames (" + std::to_string(config.sfm.max_frames) + ")");
+  }
+  if (!(config.min_window_s >= 0.0) || !(config.min_frame_spacing_s >= 0.0) || !(config.tilt_sigma_rad > 0.0) || !(config.velocity_sigma_mps > 0.0) ||
+      !(config.gyro_bias_sigma_rps > 0.0) || !(config.accel_bias_sigma_mps2 > 0.0)) {
+    throw std::invalid_argument("visual-inertial initialisation: min_window_s and min_frame_spacing_s must be >= 0 and the sigmas > 0");
+  }
+  config_.alignment.gravity_mps2 = g_norm_;
+  for (auto& R : R_b0_b_) R.setIdentity();
+}
+
+void VisualInertialInitializer::reset() {
+  sfm_.clear();
+  attempts_ = 0;
+  result_ = VisualInertialInitialization{};
+}
+
+void VisualInertialInitializer::drop_oldest() {
+  const int n = sfm_.frames();
+  if (n == 0) return;
+  sfm_.drop_oldest();
+  const Eigen::Matrix3d R_b1_b0 = n > 1 ? Eigen::Matrix3d(R_b0_b_[1].transpose()) : Eigen::Matrix3d::Identity();
+  for (int k = 1; k < n; ++k) {
+    t_ns_[k - 1] = t_ns_[k];
+    R_b0_b_[k - 1] = R_b1_b0 * R_b0_b_[k];
+    if (k + 1 < n) intervals_[k - 1] = intervals_[k];
+  }
+}
+
+ViInitStatus VisualInertialInitializer::add_frame(const TrackedFrame& frame, int64_t t_imu_ns, const ImuSampleBuffer& imu) {
+  const int n = sfm_.frames();
+  Eigen::Matrix3d R_b0_b = Eigen::Matrix3d::Identity();
+  AlignmentInterval interval;
+  if (n > 0) {
+    if (t_imu_ns <= t_ns_[n - 1]) return ViInitStatus::kRejected;
+    if (static_cast<double>(t_imu_ns - t_ns_[n - 1]) * 1e-9 < config_.min_frame_spacing_s) return ViInitStatus::kSkipped;
+    // About a zero bias: the moving start knows no gyro bias yet (the smoother estimates it).
+    if (!imu.preintegrate(t_ns_[n - 1], t_imu_ns, ImuBias{}, preintegrator_)) return ViInitStatus::kRejected;
+    interval.dt_s = preintegrator_.dt_s();
+    interval.alpha = preintegrator_.delta_p();
+    interval.beta = preintegrator_.delta_v();
+    R_b0_b = R_b0_b_[n - 1] * preintegrator_.delta_R();
+  }
+  if (n == sfm_.max_frames()) {
+    const Eigen::Matrix3d R_b1_b0 = R_b0_b_[1].transpose();
+    drop_oldest();
+    R_b0_b = R_b1_b0 * R_b0_b;  // w.r.t. the new first frame, as drop_oldest() did for the others
+  }
+  const int k = sfm_.frames();
+  std::size_t m = 0;
+  for (const TrackedFeature& f : frame.features) {
+    if (m == scratch_.size()) break;
+    scratch_[m++] = SfmObservation{f.id, f.xy};
+  }
+  // R_c0_ck = R_c_i R_b0_bk R_i_c.
+  sfm_.add_frame(R_i_c_.transpose() * R_b0_b * R_i_c_, std::span<const SfmObservation>(scratch_.data(), m));
+  t_ns_[k] = t_imu_ns;
+  R_b0_b_[k] = R_b0_b;
+  if (k > 0) intervals_[k - 1] = interval;
+  const double window_s = static_cast<double>(t_imu_ns - t_ns_[0]) * 1e-9;
+  if (sfm_.frames() < config_.min_frames || window_s < config_.min_window_s) return ViInitStatus::kCollecting;
+  return attempt() ? ViInitStatus::kInitialized : ViInitStatus::kCollecting;
+}
+
+bool VisualInertialInitializer::attempt() {
+  ++attempts_;
+  const int K = sfm_.frames();
+  last_sfm_ = sfm_.solve();
+  if (!last_sfm_.ok) {
+    last_alignment_ = VisualInertialAlignmentResult{};
+    return false;
+  }
+  const Eigen::Matrix3d R_c_i = R_i_c_.transpose();
+  for (int k = 0; k < K; ++k) {
+    aligned_[k].R_c0_b = R_c_i * R_b0_b_[k];
+    aligned_[k].p_c0_c = sfm_.position(k);
+  }
+  last_alignment_ = align_visual_inertial(std::span<const AlignmentFrame>(aligned_, static_cast<std::size_t>(K)),
+                                          std::span<const AlignmentInterval>(intervals_, static_cast<std::size_t>(K - 1)),
+                                          p_i_c_, config_.alignment);
+  if (!last_alignment_.ok) return false;
+  const int N = K - 1;
+  const Eigen::Matrix3d& R_c0_bN = aligned_[N].R_c0_b;
+  // Yaw 0 at the start (the gauge): the body's up direction is -g in b_N.
+  const Eigen::Matrix3d R_w_bN = rotation_from_up_direction(-(R_c0_bN.transpose() * last_alignment_.g_c0));
+  const Eigen::Matrix3d R_w_c0 = R_w_bN * R_c0_bN.transpose();
+  VisualInertialInitialization& r = result_;
+  r.state = WindowState{};
+  r.state.nav.t_ns = t_ns_[N];
+  r.state.nav.R_w_i = R_w_bN;
+  r.state.nav.v_w = R_w_c0 * last_alignment_.v_c0[N];
+  r.state.nav.p_w.setZero();
+  r.scale = last_alignment_.scale;
+  r.frames = K;
+  r.window_s = static_cast<double>(t_ns_[N] - t_ns_[0]) * 1e-9;
+  r.attempts = attempts_;
+  Matrix15d& P = r.covariance;
+  P.setZero();
+  const double s_tilt = config_.tilt_sigma_rad;
+  for (int j = 0; j < 3; ++j) {
+    P(kRot + j, kRot + j) = s_tilt * s_tilt;
+    P(kVel + j, kVel + j) = config_.velocity_sigma_mps * config_.velocity_sigma_mps;
+    P(kPos + j, kPos + j) = 1e-6;
+    P(kBg + j, kBg + j) = config_.gyro_bias_sigma_rps * config_.gyro_bias_sigma_rps;
+    P(kBa + j, kBa + j) = config_.accel_bias_sigma_mps2 * config_.accel_bias_sigma_mps2;
+  }
+  const Eigen::Vector3d up_b = R_w_bN.transpose() * Eigen::Vector3d::UnitZ();
+  P.block<3, 3>(kRot, kRot) -= (s_tilt * s_tilt - 1e-6) * up_b * up_b.transpose();
+  return true;
+}
+
+}  // namespace vio::core
