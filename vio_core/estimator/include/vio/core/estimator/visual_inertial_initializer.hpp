@@ -25,11 +25,12 @@ struct VisualInertialInitializerConfig {
   RotationAidedSfmConfig sfm;
   VisualInertialAlignmentConfig alignment;
   int min_frames = 8;           // before the first attempt
-  double min_window_s = 1.0;    // sensor time spanned before the first attempt
-  // Frames closer than this to the last one kept are skipped: the metric scale is observed through
-  // the curvature of the path over the window (1/2 a T^2), which must stand well above the SfM's
-  // millimetres of noise; 16 frames 0.1 s apart see 1.5 s (at 20 Hz, every second frame).
-  double min_frame_spacing_s = 0.1;
+  double min_window_s = 1.5;    // sensor time spanned before the first attempt
+  // Frames closer than this to the last one kept are skipped. The metric scale is observed through
+  // the curvature of the path over the window (1/2 a T^2) against the SfM's millimetres of noise and
+  // the neglected accelerometer bias: on a smooth robot start a 1 s window put the scale 35 % off,
+  // 1.5 s with frames 0.2 s apart a few percent (tests/vio_core/visual_inertial_init_test.cpp).
+  double min_frame_spacing_s = 0.2;
   // Prior sigmas of the state handed to the smoother.
   double tilt_sigma_rad = 0.03;
   double velocity_sigma_mps = 0.2;
