@@ -99,6 +99,10 @@ int run(const vio::firmware::CliOptions& opt) {
   firmware::VisualInertialEstimatorConfig estimator_config;
   estimator_config.front_end = cfg.frontend;
   estimator_config.smoother = cfg.smoother;
+  estimator_config.dynamic_init = cfg.initialization.dynamic;
+  estimator_config.dynamic_init_config.min_window_s = cfg.initialization.dynamic_window_s;
+  estimator_config.dynamic_init_config.min_frame_spacing_s = cfg.initialization.dynamic_frame_spacing_s;
+  estimator_config.moving_start_after_s = cfg.initialization.moving_start_after_s;
   constexpr double kDegToRad = 0.017453292519943295, kGravityMps2 = 9.80665;
   estimator_config.imu_range = core::ImuRange{cfg.sensors.imu.gyro_range_dps * kDegToRad, cfg.sensors.imu.accel_range_g * kGravityMps2};
   std::unique_ptr<firmware::VisualInertialEstimator> estimator_owner;
@@ -167,6 +171,7 @@ int run(const vio::firmware::CliOptions& opt) {
     s.publisher = publisher.stats();
     s.init_time_s = estimator.init_time_s();
     s.moving_start = estimator.counters().moving_starts > 0;
+    s.dynamic_start = estimator.counters().dynamic_starts > 0;
     s.lossless = sources.lossless();
     s.estimator_resets = estimator.counters().resets;
     s.data_span_s = sources.data_span_s(s.pipeline, s.wall_s);

@@ -82,7 +82,8 @@ std::string to_json(const RunStats& s) {
   o << "  \"data_span_s\": " << num(s.data_span_s) << ",\n";
   o << "  \"peak_rss_mb\": " << num(s.peak_rss_mb) << ",\n";
   o << "  \"init_time_s\": " << (s.init_time_s >= 0 ? num(s.init_time_s) : "null") << ",\n";
-  o << "  \"init_mode\": \"" << (s.init_time_s < 0 ? "none" : s.moving_start ? "moving" : "static") << "\",\n";
+  o << "  \"init_mode\": \""
+    << (s.init_time_s < 0 ? "none" : s.dynamic_start ? "dynamic" : s.moving_start ? "moving" : "static") << "\",\n";
   o << "  \"reset_count\": " << s.estimator_resets << ",\n";
   const char* status_names[4] = {"initialising", "tracking", "inertial_only", "lost"};
   o << "  \"status_share\": {";
@@ -133,7 +134,8 @@ std::string to_summary(const RunStats& s) {
       << num(static_cast<double>(s.imu_to_can_ns.p999) * 1e-3) << " us, max "
       << num(static_cast<double>(s.imu_to_can_ns.max) * 1e-3) << " us\n";
   }
-  const std::string init_mode = s.moving_start ? "moving start" : "static";
+  const std::string init_mode =
+      s.dynamic_start ? "dynamic start: structure from motion + alignment" : s.moving_start ? "moving start" : "static";
   o << "init:   " << (s.init_time_s >= 0 ? num(s.init_time_s) + " s after the first IMU sample (" + init_mode + ")" : "never")
     << "\n";
   o << "cpu:    " << num(s.cpu_total_s) << " s total;";

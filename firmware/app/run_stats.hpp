@@ -22,7 +22,8 @@ struct RunStats {
   rt::LatencyHistogram::Summary imu_to_can_ns;
   PosePublisherStats publisher;
   double init_time_s = -1.0;  // < 0: never initialised
-  bool moving_start = false;  // initialised without a still window (VisualInertialEstimator)
+  bool moving_start = false;   // loose-prior start without a still window (VisualInertialEstimator)
+  bool dynamic_start = false;  // started from the first frames by structure from motion + alignment
   // A replay at maximum speed: every hand-off waits for the stage after it, so the IMU -> CAN
   // figures include that queueing and say nothing about real-time latency.
   bool lossless = false;

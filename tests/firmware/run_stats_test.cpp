@@ -31,6 +31,10 @@ TEST(RunStats, InitModeSaysHowTheEstimatorStarted) {
   s.moving_start = true;
   EXPECT_NE(to_json(s).find("\"init_mode\": \"moving\""), std::string::npos);
   EXPECT_NE(to_summary(s).find("(moving start)"), std::string::npos) << to_summary(s);
+  s.moving_start = false;
+  s.dynamic_start = true;
+  EXPECT_NE(to_json(s).find("\"init_mode\": \"dynamic\""), std::string::npos);
+  EXPECT_NE(to_summary(s).find("(dynamic start: structure from motion + alignment)"), std::string::npos) << to_summary(s);
 }
 
 TEST(RunStats, LosslessReplayDoesNotCallQueueingLatency) {

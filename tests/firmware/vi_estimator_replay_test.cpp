@@ -83,10 +83,9 @@ TEST(VisualInertialEstimatorReplay, StereoCorridor) {
 }
 
 // No still window: EuRoC V1_02's real flight from 20 s on (the MAV is airborne), rendered by vio-sim.
-// The estimator waits moving_start_after_s for stillness, then starts from the mean specific force.
-TEST(VisualInertialEstimatorReplay, StartsWhileMoving) {
+fs::path simulate_v102_from_20s(const char* name) {
   const fs::path source = fs::path(VIO_SHARED_DATA_DIR) / "groundtruth" / "euroc" / "V1_02_medium.txt";
-  if (!fs::exists(source)) GTEST_SKIP() << source << " is not here (the project's reference data)";
+  if (!fs::exists(source)) return {};
   const fs::path cut = fs::path(::testing::TempDir()) / "vio_fw_v102_from_20s.txt";
   {
     std::ifstream in(source);
@@ -104,9 +103,44 @@ TEST(VisualInertialEstimatorReplay, StartsWhileMoving) {
   c.trajectory = cut;
   c.duration_s = 15.0;
   c.seed = 2;
-  const fs::path dir = simulate("vio_fw_vi_moving_start", c);
+  return simulate(name, c);
+}
+
+// The dynamic start: structure from motion on the first frames, scale, gravity and velocity by
+// alignment (VisualInertialInitializer), well before the loose-prior fallback's 3 s.
+TEST(VisualInertialEstimatorReplay, StartsWhileMovingFromTheFirstFrames) {
+  const fs::path dir = simulate_v102_from_20s("vio_fw_vi_dynamic_start");
+  if (dir.empty()) GTEST_SKIP() << "V1_02_medium.txt is not here (the project's reference data)";
   const core::ImuNoise noise = noise_of(dir);
   VisualInertialEstimatorConfig vc = replay_test_config();
+  rt::LatestValue<StateSnapshot> state;
+  VisualInertialEstimator vi(vc, noise, cam0_of(dir), state);
+  const ReplayResult v = replay(dir, vi, state, noise);
+  print("dynamic start (V1_02 from 20 s)", v);
+  const VisualInertialEstimatorCounters k = vi.counters();
+  std::printf("init after %.2f s, dynamic starts %llu (attempts %llu), moving starts %llu, resets %llu\n",
+              vi.init_time_s(), static_cast<unsigned long long>(k.dynamic_starts),
+              static_cast<unsigned long long>(k.dynamic_init_attempts), static_cast<unsigned long long>(k.moving_starts),
+              static_cast<unsigned long long>(k.resets));
+  EXPECT_EQ(k.dynamic_starts, 1U);
+  EXPECT_EQ(k.moving_starts, 0U);
+  // The first attempt: 1.5 s of frames 0.2 s apart (measured: 1.60 s, ATE 0.016 m, where the
+  // loose-prior start below waits 3 s and scores 0.19 m on the same recording).
+  EXPECT_LT(vi.init_time_s(), 2.0);
+  EXPECT_LT(v.ate_rmse_m, 0.1);
+  EXPECT_GT(status_share(v.publisher, EstimatorStatus::tracking), 0.5);
+  EXPECT_EQ(k.resets, 0U);
+  fs::remove_all(dir);
+}
+
+// The fallback without the dynamic start: the estimator waits moving_start_after_s for stillness,
+// then starts from the mean specific force with wide priors.
+TEST(VisualInertialEstimatorReplay, StartsWhileMovingWithLoosePriors) {
+  const fs::path dir = simulate_v102_from_20s("vio_fw_vi_moving_start");
+  if (dir.empty()) GTEST_SKIP() << "V1_02_medium.txt is not here (the project's reference data)";
+  const core::ImuNoise noise = noise_of(dir);
+  VisualInertialEstimatorConfig vc = replay_test_config();
+  vc.dynamic_init = false;
   rt::LatestValue<StateSnapshot> state;
   VisualInertialEstimator vi(vc, noise, cam0_of(dir), state);
   const ReplayResult v = replay(dir, vi, state, noise);
@@ -115,6 +149,7 @@ TEST(VisualInertialEstimatorReplay, StartsWhileMoving) {
   std::printf("init after %.2f s, moving starts %llu, resets %llu\n", vi.init_time_s(),
               static_cast<unsigned long long>(k.moving_starts), static_cast<unsigned long long>(k.resets));
   EXPECT_EQ(k.moving_starts, 1U);
+  EXPECT_EQ(k.dynamic_starts, 0U);
   EXPECT_GE(vi.init_time_s(), vc.moving_start_after_s);
   EXPECT_LT(vi.init_time_s(), vc.moving_start_after_s + 1.5);
   EXPECT_LT(v.ate_rmse_m, 0.3);

@@ -476,6 +476,14 @@ std::vector<Field> make_table() {
   t.push_back(number(sm + "max_imu_gap_s", 0.0, true, 10.0, [](F& c) -> double& { return c.smoother.max_imu_gap_s; }));
   t.push_back(boolean(sm + "estimate_time_offset", [](F& c) -> bool& { return c.smoother.estimate_time_offset; }));
   t.push_back(boolean(sm + "estimate_extrinsics", [](F& c) -> bool& { return c.smoother.estimate_extrinsics; }));
+  // estimator.initialization
+  const std::string in = "estimator.initialization.";
+  t.push_back(boolean(in + "dynamic", [](F& c) -> bool& { return c.initialization.dynamic; }));
+  t.push_back(number(in + "dynamic_window_s", 0.0, false, 10.0, [](F& c) -> double& { return c.initialization.dynamic_window_s; }));
+  t.push_back(number(in + "dynamic_frame_spacing_s", 0.0, false, 1.0,
+                     [](F& c) -> double& { return c.initialization.dynamic_frame_spacing_s; }));
+  t.push_back(number(in + "moving_start_after_s", 0.0, false, 600.0,
+                     [](F& c) -> double& { return c.initialization.moving_start_after_s; }));
   // threads
   add_thread(t, "imu", &ThreadsConfig::imu);
   add_thread(t, "camera", &ThreadsConfig::camera);

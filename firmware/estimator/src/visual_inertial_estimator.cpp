@@ -1,5 +1,7 @@
 #include "vio/firmware/visual_inertial_estimator.hpp"
 
+#include <cmath>
+
 #include <Eigen/Geometry>
 
 #include "vio/core/imu/tilt.hpp"
@@ -36,6 +38,8 @@ VisualInertialEstimator::VisualInertialEstimator(const VisualInertialEstimatorCo
       noise_(noise),
       out_(out),
       initializer_(with_gauge(config.static_init), noise),
+      dynamic_initializer_(config.dynamic_init_config, noise, cam0),
+      td_ns_(static_cast<std::int64_t>(std::llround(cam0.td_s * 1e9))),
       smoother_(config.smoother, noise, cam0, cam1),
       front_end_(config.front_end, noise, cam0, cam1, out),
       dead_reckoning_(smoother_.effective_noise()) {}
@@ -105,6 +109,18 @@ void VisualInertialEstimator::start_moving(const core::ImuMeasurement& m) {
   moving_starts_.fetch_add(1, std::memory_order_relaxed);
   init_time_ns_.store(m.t_ns - t_first_imu_ns_, std::memory_order_relaxed);
   publish(x0.nav, x0.bias, P, EstimatorStatus::inertial_only, 0, 0);
+}
+
+void VisualInertialEstimator::try_dynamic_start(const core::TrackedFrame& tracked) {
+  const core::ViInitStatus st = dynamic_initializer_.add_frame(tracked, tracked.t_ns + td_ns_, smoother_.imu_buffer());
+  const core::VisualInertialInitialization& r = dynamic_initializer_.result();
+  dynamic_init_attempts_.store(static_cast<std::uint64_t>(r.attempts), std::memory_order_relaxed);
+  if (st != core::ViInitStatus::kInitialized) return;
+  start_smoother(r.state, r.covariance);
+  if (!started_) return;
+  dynamic_starts_.fetch_add(1, std::memory_order_relaxed);
+  init_time_ns_.store(r.state.nav.t_ns - t_first_imu_ns_, std::memory_order_relaxed);
+  publish(r.state.nav, r.state.bias, r.covariance, EstimatorStatus::inertial_only, 0, 0);
 }
 
 bool VisualInertialEstimator::diverged(const core::WindowState& x) const {
@@ -187,6 +203,12 @@ void VisualInertialEstimator::on_frame_result(std::int64_t /*t_ns*/, std::size_t
 
 void VisualInertialEstimator::use(const FrontEndResult& r) noexcept {
   frames_seen_.fetch_add(1, std::memory_order_relaxed);
+  if (!started_ && config_.dynamic_init && r.verdict == FrontEndVerdict::tracked && t_first_imu_ns_ >= 0) {
+    // The frame that completes a dynamic start is where the window begins: not added again.
+    try_dynamic_start(r.tracked);
+    frames_rejected_.fetch_add(1, std::memory_order_relaxed);
+    return;
+  }
   if (!started_ || r.verdict == FrontEndVerdict::rejected) {
     frames_rejected_.fetch_add(1, std::memory_order_relaxed);
     return;
@@ -248,6 +270,8 @@ VisualInertialEstimatorCounters VisualInertialEstimator::counters() const noexce
   c.keyframes = keyframes_.load(std::memory_order_relaxed);
   c.resets = resets_.load(std::memory_order_relaxed);
   c.moving_starts = moving_starts_.load(std::memory_order_relaxed);
+  c.dynamic_starts = dynamic_starts_.load(std::memory_order_relaxed);
+  c.dynamic_init_attempts = dynamic_init_attempts_.load(std::memory_order_relaxed);
   c.frames_frozen = frames_frozen_.load(std::memory_order_relaxed);
   c.inertial_only_published = inertial_only_published_.load(std::memory_order_relaxed);
   c.imu_saturated = imu_saturated_.load(std::memory_order_relaxed);

@@ -111,6 +111,16 @@ struct LoggingConfig {
   double max_messages_per_s = 10.0;   // rate limit of the non-real-time log
 };
 
+// How the estimator starts (VisualInertialEstimatorConfig): from rest when it can; while moving
+// from the first frames (structure from motion + visual-inertial alignment); failing both within
+// moving_start_after_s, with wide priors.
+struct InitializationConfig {
+  bool dynamic = true;
+  double dynamic_window_s = 1.5;         // VisualInertialInitializerConfig::min_window_s
+  double dynamic_frame_spacing_s = 0.2;  // VisualInertialInitializerConfig::min_frame_spacing_s
+  double moving_start_after_s = 3.0;     // 0: never
+};
+
 struct StatsConfig {
   std::string out;          // statistics JSON path when --stats-out is not given; empty = none
   double interval_s = 0.0;  // also rewrite it every interval_s while running; 0 = at exit and SIGUSR1
@@ -122,6 +132,7 @@ struct FirmwareConfig {
   CalibrationConfig calibration;
   core::FrontEndConfig frontend;
   core::SmootherConfig smoother;
+  InitializationConfig initialization;
   ThreadsConfig threads;
   CanConfig can;
   LoggingConfig logging;

@@ -1,9 +1,12 @@
 #pragma once
 // VisualInertialEstimator: the estimator stage of the pipeline with vision. On the estimator thread it
 //   1. starts from stillness (StaticInitializer: gravity direction, gyro bias; robots start parked),
-//      or, when no still window comes within moving_start_after_s, from the mean specific force of
-//      the last window as the up direction, zero velocity and zero biases with wide priors (the
-//      smoother then finds velocity, tilt and biases from vision + IMU; a moving start),
+//      or while moving from the first frames (VisualInertialInitializer: up-to-scale structure from
+//      motion with the gyro's rotations, then scale, gravity and velocity by linear alignment; a
+//      dynamic start), or, when neither has come within moving_start_after_s, from the mean
+//      specific force of the last window as the up direction, zero velocity and zero biases with
+//      wide priors (the smoother then finds velocity, tilt and biases from vision + IMU; a loose
+//      moving start),
 //   2. feeds each frame's tracks from the front end (VisualFrontEndStage: gyro-predicted KLT,
 //      detection, RANSAC; on the pipeline's front-end thread, or inline) to the fixed-lag smoother,
 //      which it publishes (status tracking while enough landmarks are observed, inertial_only
@@ -30,6 +33,7 @@
 #include "vio/core/camera/imu_noise.hpp"
 #include "vio/core/estimator/sliding_window_smoother.hpp"
 #include "vio/core/estimator/smoother_config.hpp"
+#include "vio/core/estimator/visual_inertial_initializer.hpp"
 #include "vio/core/frontend/front_end_config.hpp"
 #include "vio/core/imu/imu_propagator.hpp"
 #include "vio/core/imu/imu_range.hpp"
@@ -45,6 +49,9 @@ struct VisualInertialEstimatorConfig {
   core::FrontEndConfig front_end;
   core::SmootherConfig smoother;
   core::StaticInitializerConfig static_init;
+  // The dynamic start from the first frames while moving (false: static or loose moving start only).
+  bool dynamic_init = true;
+  core::VisualInertialInitializerConfig dynamic_init_config;
   // Observed landmarks below which a frame's state is published as inertial_only, not tracking.
   int min_tracking_landmarks = 15;
   // Without a still window this long after the first IMU sample, start moving (0: never).
@@ -69,7 +76,9 @@ struct VisualInertialEstimatorCounters {
   std::uint64_t frames_rejected = 0;      // bad format/size, before initialisation, IMU gap, ...
   std::uint64_t keyframes = 0;
   std::uint64_t resets = 0;
-  std::uint64_t moving_starts = 0;        // initialisations without a still window
+  std::uint64_t moving_starts = 0;        // loose-prior initialisations without a still window
+  std::uint64_t dynamic_starts = 0;       // initialisations by VisualInertialInitializer
+  std::uint64_t dynamic_init_attempts = 0;
   std::uint64_t frames_frozen = 0;        // repeats of the previous image (not used; dead reckoning)
   std::uint64_t inertial_only_published = 0;
   std::uint64_t imu_saturated = 0;        // samples left out at full scale
@@ -115,6 +124,7 @@ class VisualInertialEstimator final : public SampleSink {
   void restart_after_imu_break();
   bool diverged(const core::WindowState& x) const;
   void start_moving(const core::ImuMeasurement& m);
+  void try_dynamic_start(const core::TrackedFrame& tracked);
   void enter_dead_reckoning();
   void publish_dead_reckoning();
   void use(const FrontEndResult& r) noexcept;
@@ -125,6 +135,8 @@ class VisualInertialEstimator final : public SampleSink {
   core::ImuNoise noise_;
   rt::LatestValue<StateSnapshot>& out_;
   core::StaticInitializer initializer_;
+  core::VisualInertialInitializer dynamic_initializer_;
+  std::int64_t td_ns_ = 0;  // camera -> IMU clock (cam0.td_s)
   core::SlidingWindowSmoother smoother_;
   VisualFrontEndStage front_end_;
   bool front_end_threaded_ = false;
@@ -142,7 +154,8 @@ class VisualInertialEstimator final : public SampleSink {
   std::atomic<std::int64_t> init_time_ns_{-1};
   std::atomic<std::uint8_t> reset_count_{0};
   std::atomic<std::uint64_t> frames_seen_{0}, frames_used_{0}, frames_rejected_{0}, keyframes_{0}, resets_{0},
-      inertial_only_published_{0}, moving_starts_{0}, frames_frozen_{0}, imu_saturated_{0}, imu_breaks_{0};
+      inertial_only_published_{0}, moving_starts_{0}, dynamic_starts_{0}, dynamic_init_attempts_{0}, frames_frozen_{0},
+      imu_saturated_{0}, imu_breaks_{0};
 };
 
 }  // namespace vio::firmware
