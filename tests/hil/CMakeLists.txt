@@ -74,6 +74,20 @@ add_test(NAME hil.spi_imu
 set_tests_properties(hil.spi_imu PROPERTIES
   LABELS hil SKIP_RETURN_CODE 77 TIMEOUT 720 RUN_SERIAL TRUE)
 
+# ADIS16448: Adis16448 over spidev against the project's emulated ADIS16448
+# (kmod/spi-adis16448-sim.c: a virtual SPI controller, and the chip's DIO1/DIO2 as a GPIO chip whose
+# interrupt the chip's sample timer raises), built by build-spi-adis16448-sim.sh like the ICM one.
+# Data ready on DIO1 through the real gpiolib character device (GpiodEdges), and a polling case.
+add_executable(adis16448_hil_test adis16448_hil_test.cpp)
+vio_target_defaults(adis16448_hil_test)
+target_link_libraries(adis16448_hil_test PRIVATE vio::drivers_spi_imu vio::rt_alloc_guard GTest::gtest GTest::gtest_main)
+add_test(NAME hil.adis16448
+  COMMAND bash -c "bash \"$0\"/build-spi-adis16448-sim.sh \"$1\" && exec bash \"$0\"/run-guest.sh --work \"$2\" --timeout \"$3\" --ko \"$1\"/spi-adis16448-sim.ko adis16448=\"$4\""
+    ${CMAKE_CURRENT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/spi-adis16448-sim ${CMAKE_CURRENT_BINARY_DIR}/adis16448-guest
+    ${VIO_HIL_TIMEOUT_S} $<TARGET_FILE:adis16448_hil_test>)
+set_tests_properties(hil.adis16448 PROPERTIES
+  LABELS hil SKIP_RETURN_CODE 77 TIMEOUT 720 RUN_SERIAL TRUE)
+
 # vio-firmware live on real kernel drivers only: vivid (camera), a virtual USB HID IMU on /dev/uhid
 # (virtual_hid_imu.hpp, shared with hid_imu_hil_test), pose out on vcan0 seen by candump; then a
 # --record run whose recording replays (firmware_live_hil_test.cpp). The firmware binary goes into
