@@ -10,7 +10,8 @@ add_library(vio_core_estimator
   src/sliding_window_smoother.cpp
   src/rotation_aided_sfm.cpp
   src/visual_inertial_alignment.cpp
-  src/visual_inertial_initializer.cpp)
+  src/visual_inertial_initializer.cpp
+  src/start_covariance.cpp)
 add_library(vio::core_estimator ALIAS vio_core_estimator)
 target_include_directories(vio_core_estimator PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 # TrackedFrame is a plain header of the front end (no OpenCV type in it); the include path is

@@ -4,6 +4,7 @@
 
 #include <Eigen/Geometry>
 
+#include "vio/core/estimator/start_covariance.hpp"
 #include "vio/core/imu/tilt.hpp"
 #include "vio/firmware/inertial_only_estimator.hpp"  // make_snapshot
 
@@ -66,19 +67,10 @@ void VisualInertialEstimator::restart_from(const core::WindowState& x, bool coun
                                            double velocity_sigma_mps) {
   // Position and yaw tight around the current values (the gauge, and a continuous output frame);
   // everything else as uncertain as after a start from rest (or as given).
-  const double s_tilt = tilt_sigma_rad;
-  core::Matrix15d P = core::Matrix15d::Zero();
-  for (int k = 0; k < 3; ++k) {
-    P(core::kRot + k, core::kRot + k) = s_tilt * s_tilt;
-    P(core::kVel + k, core::kVel + k) = velocity_sigma_mps * velocity_sigma_mps;
-    P(core::kPos + k, core::kPos + k) = 1e-6;
-    P(core::kBg + k, core::kBg + k) = 0.01 * 0.01;
-    P(core::kBa + k, core::kBa + k) = 0.2 * 0.2;
-  }
-  // Yaw: the body-frame rotation error along the world's vertical.
-  const Eigen::Vector3d up_i = x.nav.R_w_i.transpose() * Eigen::Vector3d::UnitZ();
-  P.block<3, 3>(core::kRot, core::kRot) -= (s_tilt * s_tilt - 1e-6) * up_i * up_i.transpose();
-  start_smoother(x, P);
+  core::StartSigmas s;
+  s.tilt_rad = tilt_sigma_rad;
+  s.velocity_mps = velocity_sigma_mps;
+  start_smoother(x, core::start_covariance(x.nav.R_w_i, s));
   if (count_reset) {
     reset_count_.fetch_add(1, std::memory_order_relaxed);
     resets_.fetch_add(1, std::memory_order_relaxed);
@@ -92,18 +84,12 @@ void VisualInertialEstimator::start_moving(const core::ImuMeasurement& m) {
   core::WindowState x0;
   x0.nav.t_ns = m.t_ns;
   x0.nav.R_w_i = core::rotation_from_up_direction(w.accel_mean_mps2);
-  core::Matrix15d P = core::Matrix15d::Zero();
-  const double s_tilt = config_.moving_start_tilt_sigma_rad, s_v = config_.moving_start_velocity_sigma_mps;
-  for (int k = 0; k < 3; ++k) {
-    P(core::kRot + k, core::kRot + k) = s_tilt * s_tilt;
-    P(core::kVel + k, core::kVel + k) = s_v * s_v;
-    P(core::kPos + k, core::kPos + k) = 1e-6;  // the origin: gauge
-    P(core::kBg + k, core::kBg + k) = 0.02 * 0.02;
-    P(core::kBa + k, core::kBa + k) = 0.2 * 0.2;
-  }
-  // Yaw = 0 by convention (the gauge): tight about the vertical.
-  const Eigen::Vector3d up_i = x0.nav.R_w_i.transpose() * Eigen::Vector3d::UnitZ();
-  P.block<3, 3>(core::kRot, core::kRot) -= (s_tilt * s_tilt - 1e-6) * up_i * up_i.transpose();
+  // The origin and yaw = 0 by convention (the gauge).
+  core::StartSigmas s;
+  s.tilt_rad = config_.moving_start_tilt_sigma_rad;
+  s.velocity_mps = config_.moving_start_velocity_sigma_mps;
+  s.gyro_bias_rps = 0.02;
+  const core::Matrix15d P = core::start_covariance(x0.nav.R_w_i, s);
   start_smoother(x0, P);
   if (!started_) return;
   moving_starts_.fetch_add(1, std::memory_order_relaxed);

@@ -4,6 +4,7 @@
 #include <stdexcept>
 #include <string>
 
+#include "vio/core/estimator/start_covariance.hpp"
 #include "vio/core/imu/tilt.hpp"
 
 namespace vio::core {
@@ -118,18 +119,12 @@ bool VisualInertialInitializer::attempt() {
   r.frames = K;
   r.window_s = static_cast<double>(t_ns_[N] - t_ns_[0]) * 1e-9;
   r.attempts = attempts_;
-  Matrix15d& P = r.covariance;
-  P.setZero();
-  const double s_tilt = config_.tilt_sigma_rad;
-  for (int j = 0; j < 3; ++j) {
-    P(kRot + j, kRot + j) = s_tilt * s_tilt;
-    P(kVel + j, kVel + j) = config_.velocity_sigma_mps * config_.velocity_sigma_mps;
-    P(kPos + j, kPos + j) = 1e-6;
-    P(kBg + j, kBg + j) = config_.gyro_bias_sigma_rps * config_.gyro_bias_sigma_rps;
-    P(kBa + j, kBa + j) = config_.accel_bias_sigma_mps2 * config_.accel_bias_sigma_mps2;
-  }
-  const Eigen::Vector3d up_b = R_w_bN.transpose() * Eigen::Vector3d::UnitZ();
-  P.block<3, 3>(kRot, kRot) -= (s_tilt * s_tilt - 1e-6) * up_b * up_b.transpose();
+  StartSigmas sig;
+  sig.tilt_rad = config_.tilt_sigma_rad;
+  sig.velocity_mps = config_.velocity_sigma_mps;
+  sig.gyro_bias_rps = config_.gyro_bias_sigma_rps;
+  sig.accel_bias_mps2 = config_.accel_bias_sigma_mps2;
+  r.covariance = start_covariance(R_w_bN, sig);
   return true;
 }
 
