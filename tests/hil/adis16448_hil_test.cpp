@@ -90,6 +90,11 @@ class Adis16448Hil : public ::testing::Test {
     set_param("no_crc_bit", "0");
     set_param("bad_crc", "0");
     set_param("diag_frames", "0");
+    mark_started();
+  }
+  // Restarts the guest-load figures: start() runs the chip at its default 819.2 Hz until SMPL_PRD
+  // is written, where a firing 0.3 ms late already counts as a quarter period late.
+  void mark_started() {
     set_param("max_late_ns", "0");
     fires0_ = get_param("late_fires");
   }
@@ -221,6 +226,7 @@ void stream_case(Adis16448Hil& t, std::uint32_t d, std::size_t want) {
   c.imu.R_i_s = {0, -1, 0, 1, 0, 0, 0, 0, 1};  // body x = -chip y, body y = chip x (90 deg about z)
   auto imu = open_adis16448(c);
   ASSERT_EQ(imu->start(), IoStatus::ok) << imu->last_error();
+  t.mark_started();  // the load figures from the configured rate on
   const long long late0 = get_param("late_samples");
   const auto g = t.run(*imu, want, 60000 * ms);
   ASSERT_GE(g.size(), want);
@@ -318,6 +324,7 @@ void stream_case(Adis16448Hil& t, std::uint32_t d, std::size_t want) {
 TEST_F(Adis16448Hil, BadCrcIsCountedAndNotDelivered) {
   auto imu = open_adis16448(device());
   ASSERT_EQ(imu->start(), IoStatus::ok) << imu->last_error();
+  mark_started();  // the load figures from the configured rate on
   const auto before = run(*imu, 50, 30000 * ms);
   ASSERT_GE(before.size(), 50U);
   const auto st0 = imu->detailed_stats();
@@ -355,6 +362,7 @@ TEST_F(Adis16448Hil, DiagStatSpiErrorRejectedAndOverrangeCounted) {
   c.imu.burst_crc = false;  // without the CRC, DIAG_STAT's SPI error flag is the check
   auto imu = open_adis16448(c);
   ASSERT_EQ(imu->start(), IoStatus::ok) << imu->last_error();
+  mark_started();  // the load figures from the configured rate on
   const auto before = run(*imu, 50, 30000 * ms);
   ASSERT_GE(before.size(), 50U);
   // A 24-clock frame from another handle on the bus: the chip flags it in DIAG_STAT bit 3.
@@ -399,6 +407,7 @@ TEST_F(Adis16448Hil, DiagStatSpiErrorRejectedAndOverrangeCounted) {
 TEST_F(Adis16448Hil, BrownOutShowsAsBadCrcThenIsRewritten) {
   auto imu = open_adis16448(device());
   ASSERT_EQ(imu->start(), IoStatus::ok) << imu->last_error();
+  mark_started();  // the load figures from the configured rate on
   const auto before = run(*imu, 50, 30000 * ms);
   ASSERT_GE(before.size(), 50U);
   set_param("brownout", "1");  // registers to reset values: CRC off, 819.2 SPS, B = 2
@@ -427,6 +436,7 @@ TEST_F(Adis16448Hil, BrownOutShowsAsBadCrcThenIsRewritten) {
 TEST_F(Adis16448Hil, PollingWithoutDataReadyNumbersLikeTheChip) {
   auto imu = open_adis16448(device(false));
   ASSERT_EQ(imu->start(), IoStatus::ok) << imu->last_error();
+  mark_started();  // the load figures from the configured rate on
   const auto g = run(*imu, 150, 40000 * ms);
   ASSERT_GE(g.size(), 150U);
   const auto n = numbering(g);
