@@ -1,11 +1,12 @@
 # The two set-up commands of the README, and the steps behind them.
 #   make demo   install missing deps, build the release preset, run the firmware on the default replay
-#   make test   install missing deps, build, run the test suite; with CI=true also TSan, ASan+UBSan
-#               and the aarch64 cross build under qemu-aarch64, and a 60 s libFuzzer run per parser
+#   make test   install missing deps, build, run the test suite; with CI=true also the qemu HIL
+#               guest tests, TSan, ASan+UBSan and the aarch64 cross build under qemu-aarch64, and a
+#               60 s libFuzzer run per parser
 JOBS ?= $(shell nproc)
 CI ?=
 
-.PHONY: demo test deps build test-release test-tsan test-asan test-fuzz test-cross bench deb clean
+.PHONY: demo test deps build test-release test-hil test-tsan test-asan test-fuzz test-cross bench deb clean
 
 deps:
 	@toolchain/install-deps.sh $(if $(filter true,$(CI)),--cross --sanitize,)
@@ -17,10 +18,16 @@ build: deps
 demo: build
 	@tools/demo.sh build/release
 
-test: test-release $(if $(filter true,$(CI)),test-tsan test-asan test-fuzz test-cross,)
+test: test-release $(if $(filter true,$(CI)),test-hil test-tsan test-asan test-fuzz test-cross,)
 
 test-release: build
 	ctest --preset release -j $(JOBS)
+
+# The drivers against real kernel interfaces: Debian's own kernel under qemu (docs/hil.md); the
+# guest runs one test binary at a time (RUN_SERIAL).
+test-hil: build
+	@toolchain/install-deps.sh --hil
+	ctest --test-dir build/release -L hil
 
 # TSan: the `unit` tests, less the smoother's synthetic scenarios (single-threaded numerics, minutes
 # under TSan; the ASan+UBSan run covers them).
