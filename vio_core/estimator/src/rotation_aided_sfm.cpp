@@ -119,6 +119,25 @@ int RotationAidedSfm::common_features(int a, int b, double* median_parallax_rad)
   return n;
 }
 
+// For each feature of frame 0 also seen in L and within the threshold of the epipolar plane of t:
+// its rays f0 (from c0) and g (from L, c0 orientation) and the depths d of d0 f0 - dL g = t (the
+// two rays' closest points, least squares).
+template <class F>
+void RotationAidedSfm::for_each_reference_ray(int L, const Eigen::Vector3d& t, F&& f) const {
+  const SfmObservation* o = observations(0);
+  for (int j = 0; j < frame(0).count; ++j) {
+    Eigen::Vector3d g;
+    if (!bearing_c0(L, o[j].id, g)) continue;
+    const Eigen::Vector3d f0 = frame(0).R_c0_c * unit_bearing(o[j].xy);
+    if (epipolar_angle(f0, g, t) >= config_.inlier_threshold_rad) continue;
+    Eigen::Matrix<double, 3, 2> M;
+    M.col(0) = f0;
+    M.col(1) = -g;
+    const Eigen::Vector2d d = (M.transpose() * M).ldlt().solve(M.transpose() * t);
+    f(f0, g, d, o[j].id);
+  }
+}
+
 // 2-point RANSAC on t . n = 0 over the reference pair's normals, then the inliers' least squares.
 bool RotationAidedSfm::translation_direction(int L, Eigen::Vector3d& t) {
   double parallax = 0.0;
@@ -170,18 +189,9 @@ bool RotationAidedSfm::translation_direction(int L, Eigen::Vector3d& t) {
   // Sign (cheirality): most rays must meet in front of both cameras. With the midpoint depths
   // d0 f0 - dL g = t, flipping t flips both depths.
   int ahead = 0;
-  const SfmObservation* o = observations(0);
-  for (int j = 0; j < frame(0).count; ++j) {
-    Eigen::Vector3d g;
-    if (!bearing_c0(L, o[j].id, g)) continue;
-    const Eigen::Vector3d f0 = frame(0).R_c0_c * unit_bearing(o[j].xy);
-    if (epipolar_angle(f0, g, t) >= thr) continue;
-    Eigen::Matrix<double, 3, 2> M;
-    M.col(0) = f0;
-    M.col(1) = -g;
-    const Eigen::Vector2d d = (M.transpose() * M).ldlt().solve(M.transpose() * t);
+  for_each_reference_ray(L, t, [&ahead](const Eigen::Vector3d&, const Eigen::Vector3d&, const Eigen::Vector2d& d, uint64_t) {
     ahead += (d(0) > 0.0 && d(1) > 0.0) ? 1 : ((d(0) < 0.0 && d(1) < 0.0) ? -1 : 0);
-  }
+  });
   if (ahead < 0) t = -t;
   return ahead != 0;
 }
@@ -284,23 +294,14 @@ SfmSolution RotationAidedSfm::solve() {
   frame(L).p_c0_c = t;
   // Landmarks: midpoint of the rays from 0 and L, both depths positive, on the epipolar plane.
   landmark_count_ = 0;
-  const double thr = config_.inlier_threshold_rad;
-  const SfmObservation* o = observations(0);
-  for (int j = 0; j < frame(0).count; ++j) {
-    Eigen::Vector3d g;
-    if (!bearing_c0(L, o[j].id, g)) continue;
-    const Eigen::Vector3d f0 = frame(0).R_c0_c * unit_bearing(o[j].xy);
-    if (epipolar_angle(f0, g, t) >= thr) continue;
-    Eigen::Matrix<double, 3, 2> M;
-    M.col(0) = f0;
-    M.col(1) = -g;
-    const Eigen::Vector2d d = (M.transpose() * M).ldlt().solve(M.transpose() * t);
-    if (!(d(0) > 0.0 && d(1) > 0.0)) continue;
+  for_each_reference_ray(L, t, [this, &t](const Eigen::Vector3d& f0, const Eigen::Vector3d& g, const Eigen::Vector2d& d,
+                                          uint64_t id) {
+    if (!(d(0) > 0.0 && d(1) > 0.0)) return;
     Landmark& lm = landmarks_[static_cast<std::size_t>(landmark_count_++)];
-    lm.id = o[j].id;
+    lm.id = id;
     lm.X_c0 = 0.5 * (d(0) * f0 + t + d(1) * g);
     lm.valid = true;
-  }
+  });
   // The other frames from the landmarks, then all landmarks from all frames, then the frames again
   // (the reference pair stays as it defines the gauge: c0 at the origin, |p_L| = 1).
   for (int round = 0; round < 2; ++round) {

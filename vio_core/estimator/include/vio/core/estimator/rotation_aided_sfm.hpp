@@ -100,6 +100,8 @@ class RotationAidedSfm {
   bool bearing_c0(int k, uint64_t id, Eigen::Vector3d& b) const;
   int common_features(int a, int b, double* median_parallax_rad);
   bool translation_direction(int L, Eigen::Vector3d& t);
+  template <class F>
+  void for_each_reference_ray(int L, const Eigen::Vector3d& t, F&& f) const;
   bool place_frame(int k);
   void triangulate_all();
   double rms_rad() const;
