@@ -33,14 +33,15 @@ mkdir -p "$out"
 out=$(cd "$out" && pwd)  # kbuild needs M= absolute
 dst=$out/$kv
 ko=$dst/$name.ko
-if [ -f "$ko" ] && [ "$ko" -nt "$src" ] && [ "$ko" -nt "$here/kmod/Makefile" ] && [ "$ko" -nt "$0" ]; then
+if [ -f "$ko" ] && [ "$ko" -nt "$src" ] && [ "$ko" -nt "$here/kmod/Makefile" ] && [ "$ko" -nt "$0" ] &&
+   [ "$ko" -nt "$here/kmod/spi-sim-chip.h" ]; then
   ln -sfn "$kv/$name.ko" "$out/$name.ko"
   echo "$name: cached $ko"
   exit 0
 fi
 rm -rf "$dst"
 mkdir -p "$dst"
-cp "$src" "$dst/"
+cp "$src" "$here"/kmod/*.h "$dst/"
 # Only this module: kmod/Makefile lists them all, the copy builds one.
 echo "obj-m += $name.o" > "$dst/Kbuild"
 if ! make -s -C "$kdir" M="$dst" modules > "$dst/build.log" 2>&1; then

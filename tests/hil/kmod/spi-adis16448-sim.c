@@ -80,6 +80,8 @@
 #include <linux/spi/spi.h>
 #include <linux/spinlock.h>
 
+#include "spi-sim-chip.h"
+
 /* Register addresses (datasheet "User Register Map"). */
 #define R_FLASH_CNT 0x00
 #define R_XGYRO_OUT 0x04
@@ -601,10 +603,16 @@ static const struct irq_chip sim_irq_chip = {
 
 static const char *const sim_line_names[2] = {"DIO1", "DIO2"};
 
+static const struct spi_sim_chip_desc chip = {
+	.modalias = "adis16448-sim",
+	.controller_max_hz = 2000000, /* register access limit; bursts 1 MHz (the driver's job) */
+	.device_max_hz = 1000000,
+	.transfer_one_message = sim_transfer_one_message,
+};
+
 static int sim_probe(struct platform_device *pdev)
 {
 	struct spi_controller *ctlr;
-	struct spi_device *spi;
 	struct gpio_irq_chip *girq;
 	struct adis_sim *s;
 	unsigned long flags;
@@ -640,31 +648,9 @@ static int sim_probe(struct platform_device *pdev)
 	sim_reset(s);
 	spin_unlock_irqrestore(&s->lock, flags);
 
-	ctlr->bus_num = -1;
-	ctlr->num_chipselect = 1;
-	ctlr->mode_bits = SPI_CPOL | SPI_CPHA;
-	ctlr->bits_per_word_mask = SPI_BPW_MASK(8);
-	ctlr->max_speed_hz = 2000000; /* register access limit; bursts 1 MHz (the driver's job) */
-	ctlr->transfer_one_message = sim_transfer_one_message;
-	ret = devm_spi_register_controller(&pdev->dev, ctlr);
+	ret = spi_sim_register_chip(&pdev->dev, ctlr, &chip);
 	if (ret)
 		return ret;
-
-	spi = spi_alloc_device(ctlr);
-	if (!spi)
-		return -ENOMEM;
-	spi->chip_select = 0;
-	spi->max_speed_hz = 1000000;
-	spi->mode = SPI_MODE_3;
-	spi->bits_per_word = 8;
-	strscpy(spi->modalias, "adis16448-sim", sizeof(spi->modalias));
-	/* Bind spidev to this chip select; the SPI core frees driver_override with the device. */
-	spi->driver_override = kstrdup("spidev", GFP_KERNEL);
-	ret = spi_add_device(spi);
-	if (ret) {
-		spi_dev_put(spi);
-		return ret;
-	}
 	platform_set_drvdata(pdev, s);
 	sim_rearm(s);
 	dev_info(&pdev->dev, "emulated ADIS16448 on SPI bus %d, chip select 0; DIO1/DIO2 on %s\n",
@@ -694,27 +680,17 @@ static int __init sim_init(void)
 	/* ADI's worked example (crc16adis.m): these 11 words, LSB first, give 0x9AF4. */
 	static const u8 example[22] = {15, 0, 248, 255, 10, 0, 65, 254, 204, 255, 86,
 				       4, 39, 2, 163, 253, 18, 244, 60, 193, 108, 255};
-	int ret;
 
 	if (sim_crc16(example, sizeof(example)) != 0x9AF4) {
 		pr_err("spi-adis16448-sim: CRC-16 does not reproduce ADI's example\n");
 		return -EINVAL;
 	}
-	ret = platform_driver_register(&sim_driver);
-	if (ret)
-		return ret;
-	sim_pdev = platform_device_register_simple("spi-adis16448-sim", -1, NULL, 0);
-	if (IS_ERR(sim_pdev)) {
-		platform_driver_unregister(&sim_driver);
-		return PTR_ERR(sim_pdev);
-	}
-	return 0;
+	return spi_sim_module_init(&sim_driver, &sim_pdev);
 }
 
 static void __exit sim_exit(void)
 {
-	platform_device_unregister(sim_pdev);
-	platform_driver_unregister(&sim_driver);
+	spi_sim_module_exit(&sim_driver, sim_pdev);
 }
 
 module_init(sim_init);

@@ -40,6 +40,8 @@
 #include <linux/slab.h>
 #include <linux/spi/spi.h>
 
+#include "spi-sim-chip.h"
+
 #define SIM_FIFO_BYTES 2048
 #define SIM_PACKET 16
 
@@ -372,10 +374,16 @@ out:
 	return status;
 }
 
+static const struct spi_sim_chip_desc chip = {
+	.modalias = "icm42688-sim",
+	.controller_max_hz = 24000000, /* the chip's SPI limit (DS-000347 table 7) */
+	.device_max_hz = 24000000,
+	.transfer_one_message = sim_transfer_one_message,
+};
+
 static int sim_probe(struct platform_device *pdev)
 {
 	struct spi_controller *ctlr;
-	struct spi_device *spi;
 	struct icm_sim *s;
 	int ret;
 
@@ -385,31 +393,9 @@ static int sim_probe(struct platform_device *pdev)
 	s = spi_controller_get_devdata(ctlr);
 	mutex_init(&s->lock);
 	sim_reset(s);
-	ctlr->bus_num = -1;
-	ctlr->num_chipselect = 1;
-	ctlr->mode_bits = SPI_CPOL | SPI_CPHA;
-	ctlr->bits_per_word_mask = SPI_BPW_MASK(8);
-	ctlr->max_speed_hz = 24000000; /* the chip's SPI limit (DS-000347 table 7) */
-	ctlr->transfer_one_message = sim_transfer_one_message;
-	ret = devm_spi_register_controller(&pdev->dev, ctlr);
+	ret = spi_sim_register_chip(&pdev->dev, ctlr, &chip);
 	if (ret)
 		return ret;
-
-	spi = spi_alloc_device(ctlr);
-	if (!spi)
-		return -ENOMEM;
-	spi->chip_select = 0;
-	spi->max_speed_hz = 24000000;
-	spi->mode = SPI_MODE_3;
-	spi->bits_per_word = 8;
-	strscpy(spi->modalias, "icm42688-sim", sizeof(spi->modalias));
-	/* Bind spidev to this chip select; the SPI core frees driver_override with the device. */
-	spi->driver_override = kstrdup("spidev", GFP_KERNEL);
-	ret = spi_add_device(spi);
-	if (ret) {
-		spi_dev_put(spi);
-		return ret;
-	}
 	dev_info(&pdev->dev, "emulated ICM-42688-P on SPI bus %d, chip select 0\n", ctlr->bus_num);
 	return 0;
 }
@@ -423,22 +409,12 @@ static struct platform_device *sim_pdev;
 
 static int __init sim_init(void)
 {
-	int ret = platform_driver_register(&sim_driver);
-
-	if (ret)
-		return ret;
-	sim_pdev = platform_device_register_simple("spi-icm42688-sim", -1, NULL, 0);
-	if (IS_ERR(sim_pdev)) {
-		platform_driver_unregister(&sim_driver);
-		return PTR_ERR(sim_pdev);
-	}
-	return 0;
+	return spi_sim_module_init(&sim_driver, &sim_pdev);
 }
 
 static void __exit sim_exit(void)
 {
-	platform_device_unregister(sim_pdev);
-	platform_driver_unregister(&sim_driver);
+	spi_sim_module_exit(&sim_driver, sim_pdev);
 }
 
 module_init(sim_init);
