@@ -63,7 +63,8 @@ set_tests_properties(hil.v4l2 PROPERTIES
 # SPI IMU: Icm42688 over the kernel's spidev against the project's emulated ICM-42688-P
 # (kmod/spi-icm42688-sim.c, a virtual SPI controller; Debian's kernel has none), built out of tree
 # by build-spi-icm42688-sim.sh against linux-headers (cached in the build tree; exit 77, skipped,
-# when the headers are missing), insmodded in the guest with --ko. Poll mode: no data-ready line.
+# when the headers are missing), insmodded in the guest with --ko. Poll mode, and data ready on the
+# chip's INT1, a line of the module's GPIO chip "icm42688-sim" raised by its sample timer.
 add_executable(spi_imu_hil_test spi_imu_hil_test.cpp)
 vio_target_defaults(spi_imu_hil_test)
 target_link_libraries(spi_imu_hil_test PRIVATE vio::drivers_spi_imu vio::rt_alloc_guard GTest::gtest GTest::gtest_main)

@@ -33,8 +33,11 @@ mkdir -p "$out"
 out=$(cd "$out" && pwd)  # kbuild needs M= absolute
 dst=$out/$kv
 ko=$dst/$name.ko
-if [ -f "$ko" ] && [ "$ko" -nt "$src" ] && [ "$ko" -nt "$here/kmod/Makefile" ] && [ "$ko" -nt "$0" ] &&
-   [ "$ko" -nt "$here/kmod/spi-sim-chip.h" ]; then
+fresh=1
+for dep in "$src" "$here/kmod/Makefile" "$0" "$here"/kmod/*.h; do
+  [ -f "$ko" ] && [ "$ko" -nt "$dep" ] || fresh=0
+done
+if [ "$fresh" = 1 ]; then
   ln -sfn "$kv/$name.ko" "$out/$name.ko"
   echo "$name: cached $ko"
   exit 0

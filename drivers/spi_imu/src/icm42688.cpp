@@ -304,7 +304,25 @@ std::size_t Icm42688::decode_burst(std::span<hal::ImuSample> out, std::size_t n_
       // `age` places before the newest. More packets than edges: their edges are still queued.
       const std::size_t avail = unpaired_ + processed;
       if (edges <= avail) {
-        const std::size_t age = avail - edges;
+        std::size_t age = avail - edges;
+        // Edges merge when the interrupt thread runs later than a period (gpiolib-cdev keeps the
+        // newest edge's stamp): counted, the edge then pairs with a packet older than the one it
+        // announced, and every later pair stays that many periods late until the lower envelope,
+        // its good windows aged out, follows them (seen in the qemu guest: stamps 15-30 ms ahead
+        // of the read, the model restarting). An edge is not earlier than its packet, so the
+        // newer packets whose predicted instant lies a quarter period or more before the edge
+        // are candidates: take the newest (never older than the count says). The margin keeps
+        // the correction from feeding on itself: with none, a model slightly early moved pairs
+        // to newer packets, whose early observations made it earlier still (-7000 ppm in the
+        // guest); with it, a lag of at most one period can remain when the edge latency is
+        // under a quarter period.
+        if (model_.valid()) {
+          const std::int64_t margin_ns = period_us_ * 250;
+          while (age > 0 && age <= recent_count_ &&
+                 model_.to_host_ns(recent_d_us_[(recent_head_ + kRecent - age) % kRecent] * 1000) + margin_ns <= t_edge_ns) {
+            --age;
+          }
+        }
         if (age < recent_count_) {
           have_obs = true;
           obs_d_us = recent_d_us_[(recent_head_ + kRecent - 1 - age) % kRecent];

@@ -68,10 +68,7 @@
  * barometer update rates and DIAG_STAT bit 7 (their "new data" flag), torn bursts, tSTALL and
  * SCLK limits (the controller accepts up to 2 MHz and nothing checks timing).
  */
-#include <linux/gpio/driver.h>
 #include <linux/hrtimer.h>
-#include <linux/irq.h>
-#include <linux/irqdomain.h>
 #include <linux/ktime.h>
 #include <linux/math64.h>
 #include <linux/module.h>
@@ -81,6 +78,7 @@
 #include <linux/spinlock.h>
 
 #include "spi-sim-chip.h"
+#include "spi-sim-gpio.h"
 
 /* Register addresses (datasheet "User Register Map"). */
 #define R_FLASH_CNT 0x00
@@ -185,10 +183,7 @@ struct adis_sim {
 	u16 burst[13];
 	/* data-ready pins DIO1, DIO2 */
 	struct hrtimer timer;
-	struct gpio_chip gc;
-	int level[2];
-	unsigned int irq_type[2];
-	bool irq_enabled[2];
+	struct spi_sim_gpio gpio;
 };
 
 /* CRC-16 as ADI's crc16adis.m: initial 0xFFFF, polynomial 0x1021 with a right-shifting register,
@@ -426,21 +421,6 @@ static s64 sim_instant_ns(const struct adis_sim *s, u64 n)
 	return s->origin_ns + (s64)div_u64(n * s->period_ps, 1000);
 }
 
-/* Drives a data-ready pin; an edge the line's interrupt type asks for raises the interrupt. */
-static void sim_set_line(struct adis_sim *s, unsigned int line, int level)
-{
-	unsigned int type;
-
-	if (s->level[line] == level)
-		return;
-	WRITE_ONCE(s->level[line], level);
-	type = READ_ONCE(s->irq_type[line]);
-	if (!READ_ONCE(s->irq_enabled[line]))
-		return;
-	if ((level && (type & IRQ_TYPE_EDGE_RISING)) || (!level && (type & IRQ_TYPE_EDGE_FALLING)))
-		generic_handle_domain_irq(s->gc.irq.domain, line);
-}
-
 static enum hrtimer_restart sim_tick(struct hrtimer *t)
 {
 	struct adis_sim *s = container_of(t, struct adis_sim, timer);
@@ -482,8 +462,8 @@ static enum hrtimer_restart sim_tick(struct hrtimer *t)
 		int active = msc & MSC_DR_ACTIVE_HIGH ? 1 : 0;
 
 		/* inactive while the registers update, then active: one active edge per sample */
-		sim_set_line(s, line, !active);
-		sim_set_line(s, line, active);
+		spi_sim_gpio_set(&s->gpio, line, !active);
+		spi_sim_gpio_set(&s->gpio, line, active);
 		dr_edges++;
 	}
 	hrtimer_set_expires(t, ns_to_ktime(next));
@@ -542,65 +522,6 @@ static int sim_transfer_one_message(struct spi_controller *ctlr, struct spi_mess
 	return 0;
 }
 
-/* ---- DIO1/DIO2 as a GPIO chip with interrupts ---- */
-
-static int sim_gpio_get_direction(struct gpio_chip *gc, unsigned int offset)
-{
-	return GPIO_LINE_DIRECTION_IN;
-}
-
-static int sim_gpio_direction_input(struct gpio_chip *gc, unsigned int offset)
-{
-	return 0;
-}
-
-static int sim_gpio_get(struct gpio_chip *gc, unsigned int offset)
-{
-	struct adis_sim *s = gpiochip_get_data(gc);
-
-	return READ_ONCE(s->level[offset]);
-}
-
-static void sim_irq_mask(struct irq_data *d)
-{
-	struct gpio_chip *gc = irq_data_get_irq_chip_data(d);
-	struct adis_sim *s = gpiochip_get_data(gc);
-	irq_hw_number_t hw = irqd_to_hwirq(d);
-
-	WRITE_ONCE(s->irq_enabled[hw], false);
-	gpiochip_disable_irq(gc, hw);
-}
-
-static void sim_irq_unmask(struct irq_data *d)
-{
-	struct gpio_chip *gc = irq_data_get_irq_chip_data(d);
-	struct adis_sim *s = gpiochip_get_data(gc);
-	irq_hw_number_t hw = irqd_to_hwirq(d);
-
-	gpiochip_enable_irq(gc, hw);
-	WRITE_ONCE(s->irq_enabled[hw], true);
-}
-
-static int sim_irq_set_type(struct irq_data *d, unsigned int type)
-{
-	struct gpio_chip *gc = irq_data_get_irq_chip_data(d);
-	struct adis_sim *s = gpiochip_get_data(gc);
-
-	if (type & ~IRQ_TYPE_EDGE_BOTH)
-		return -EINVAL; /* edges only */
-	WRITE_ONCE(s->irq_type[irqd_to_hwirq(d)], type);
-	return 0;
-}
-
-static const struct irq_chip sim_irq_chip = {
-	.name = "adis16448-sim",
-	.irq_mask = sim_irq_mask,
-	.irq_unmask = sim_irq_unmask,
-	.irq_set_type = sim_irq_set_type,
-	.flags = IRQCHIP_IMMUTABLE,
-	GPIOCHIP_IRQ_RESOURCE_HELPERS,
-};
-
 static const char *const sim_line_names[2] = {"DIO1", "DIO2"};
 
 static const struct spi_sim_chip_desc chip = {
@@ -613,7 +534,6 @@ static const struct spi_sim_chip_desc chip = {
 static int sim_probe(struct platform_device *pdev)
 {
 	struct spi_controller *ctlr;
-	struct gpio_irq_chip *girq;
 	struct adis_sim *s;
 	unsigned long flags;
 	int ret;
@@ -626,21 +546,8 @@ static int sim_probe(struct platform_device *pdev)
 	hrtimer_init(&s->timer, CLOCK_MONOTONIC, HRTIMER_MODE_ABS_HARD);
 	s->timer.function = sim_tick;
 
-	s->gc.label = "adis16448-sim";
-	s->gc.parent = &pdev->dev;
-	s->gc.owner = THIS_MODULE;
-	s->gc.base = -1;
-	s->gc.ngpio = 2;
-	s->gc.names = sim_line_names;
-	s->gc.can_sleep = false;
-	s->gc.get_direction = sim_gpio_get_direction;
-	s->gc.direction_input = sim_gpio_direction_input;
-	s->gc.get = sim_gpio_get;
-	girq = &s->gc.irq;
-	gpio_irq_chip_set_chip(girq, &sim_irq_chip);
-	girq->handler = handle_simple_irq;
-	girq->default_type = IRQ_TYPE_NONE;
-	ret = devm_gpiochip_add_data(&pdev->dev, &s->gc, s);
+	/* DIO1/DIO2 (spi-sim-gpio.h) */
+	ret = spi_sim_gpio_add(&pdev->dev, &s->gpio, "adis16448-sim", sim_line_names, 2);
 	if (ret)
 		return ret;
 
@@ -654,7 +561,7 @@ static int sim_probe(struct platform_device *pdev)
 	platform_set_drvdata(pdev, s);
 	sim_rearm(s);
 	dev_info(&pdev->dev, "emulated ADIS16448 on SPI bus %d, chip select 0; DIO1/DIO2 on %s\n",
-		 ctlr->bus_num, s->gc.label);
+		 ctlr->bus_num, s->gpio.gc.label);
 	return 0;
 }
 
