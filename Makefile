@@ -29,13 +29,13 @@ test-hil: build
 	@toolchain/install-deps.sh --hil
 	ctest --test-dir build/release -L hil
 
-# TSan: the `unit` tests, less the smoother's synthetic scenarios (single-threaded numerics, minutes
-# under TSan; the ASan+UBSan run covers them).
+# TSan: the `unit` tests, less the smoother's synthetic scenarios and the moving start that runs the
+# smoother for 9 s (single-threaded numerics, minutes under TSan; the ASan+UBSan run covers them).
 test-tsan: deps
 	cmake --preset tsan
 	cmake --build --preset tsan -j $(JOBS)
 	ctest --preset tsan -j $(JOBS) -L unit \
-	  -E '^(SlidingWindowSmoother\.[A-Za-z]+StaysOnTheTrajectory|SmootherAlloc\.[A-Za-z]+SteadyStateAllocatesNothing)$$'
+	  -E '^(SlidingWindowSmoother\.[A-Za-z]+StaysOnTheTrajectory|SmootherAlloc\.[A-Za-z]+SteadyStateAllocatesNothing|VisualInertialInitializer\.MovingStartInitialisesAndTheSmootherTracks)$$'
 
 test-asan: deps
 	cmake --preset asan

@@ -234,7 +234,9 @@ void moving_start(unsigned seed) {
   so.seed = seed;
   test::Scenario sc(so);
   VisualInertialInitializer init(VisualInertialInitializerConfig{}, sc.noise(), sc.cam0());
-  SlidingWindowSmoother sm(SmootherConfig{}, sc.noise(), sc.cam0());
+  SmootherConfig smc;
+  smc.time_budget_ms = 1e9;  // deterministic iterations whatever the build's speed (TSan: 10x slower)
+  SlidingWindowSmoother sm(smc, sc.noise(), sc.cam0());
   ImuSampleBuffer buffer(4000);
   bool initialised = false;
   std::size_t allocations = 0;
