@@ -172,6 +172,8 @@ int run(const vio::firmware::CliOptions& opt) {
     s.init_time_s = estimator.init_time_s();
     s.moving_start = estimator.counters().moving_starts > 0;
     s.dynamic_start = estimator.counters().dynamic_starts > 0;
+    s.time_offset_ms = 1e3 * estimator.time_offset_s();
+    if (cfg.smoother.estimate_time_offset) s.time_offset_sigma_ms = 1e3 * estimator.time_offset_sigma_s();
     s.lossless = sources.lossless();
     s.estimator_resets = estimator.counters().resets;
     s.data_span_s = sources.data_span_s(s.pipeline, s.wall_s);

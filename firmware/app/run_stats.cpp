@@ -84,6 +84,8 @@ std::string to_json(const RunStats& s) {
   o << "  \"init_time_s\": " << (s.init_time_s >= 0 ? num(s.init_time_s) : "null") << ",\n";
   o << "  \"init_mode\": \""
     << (s.init_time_s < 0 ? "none" : s.dynamic_start ? "dynamic" : s.moving_start ? "moving" : "static") << "\",\n";
+  o << "  \"time_offset_ms\": " << num(s.time_offset_ms) << ",\n";
+  o << "  \"time_offset_sigma_ms\": " << (s.time_offset_sigma_ms >= 0 ? num(s.time_offset_sigma_ms) : "null") << ",\n";
   o << "  \"reset_count\": " << s.estimator_resets << ",\n";
   const char* status_names[4] = {"initialising", "tracking", "inertial_only", "lost"};
   o << "  \"status_share\": {";
@@ -137,6 +139,9 @@ std::string to_summary(const RunStats& s) {
   const std::string init_mode =
       s.dynamic_start ? "dynamic start: structure from motion + alignment" : s.moving_start ? "moving start" : "static";
   o << "init:   " << (s.init_time_s >= 0 ? num(s.init_time_s) + " s after the first IMU sample (" + init_mode + ")" : "never")
+    << "\n";
+  o << "td:     " << num(s.time_offset_ms) << " ms camera -> IMU"
+    << (s.time_offset_sigma_ms >= 0 ? " (online estimate, sigma " + num(s.time_offset_sigma_ms) + " ms)" : " (calibration)")
     << "\n";
   o << "cpu:    " << num(s.cpu_total_s) << " s total;";
   for (const auto& t : p.thread_cpu) o << ' ' << t.name << ' ' << num(t.cpu_s) << " s;";

@@ -24,6 +24,10 @@ struct RunStats {
   double init_time_s = -1.0;  // < 0: never initialised
   bool moving_start = false;   // loose-prior start without a still window (VisualInertialEstimator)
   bool dynamic_start = false;  // started from the first frames by structure from motion + alignment
+  // Camera-IMU time offset in use at the end (t_imu = t_cam + td): the calibration's, or the online
+  // estimate with its standard deviation when estimated (time_offset_sigma_ms < 0: not estimated).
+  double time_offset_ms = 0.0;
+  double time_offset_sigma_ms = -1.0;
   // A replay at maximum speed: every hand-off waits for the stage after it, so the IMU -> CAN
   // figures include that queueing and say nothing about real-time latency.
   bool lossless = false;

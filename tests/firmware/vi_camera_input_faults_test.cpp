@@ -24,6 +24,8 @@ struct CameraCase {
   FaultReplay f;
   VisualInertialEstimatorCounters counters;
   tools::SimulationStats injected;
+  double time_offset_ms = 0.0;  // the estimator's at the end
+  double time_offset_sigma_ms = 0.0;
 };
 
 fs::path case_dir(const std::string& name) {
@@ -39,17 +41,23 @@ tools::SimulationStats simulate_into(const fs::path& dir, const tools::Simulatio
   return sim.run(sink);
 }
 
-// miscalibrate (optional) changes the camera calibration the estimator is given.
+// miscalibrate (optional) changes the camera calibration the estimator is given, configure its
+// configuration.
 CameraCase replay_case(const fs::path& dir, const char* what,
-                       const std::function<void(core::CameraCalibration&)>& miscalibrate = {}) {
+                       const std::function<void(core::CameraCalibration&)>& miscalibrate = {},
+                       const std::function<void(VisualInertialEstimatorConfig&)>& configure = {}) {
   const core::ImuNoise noise = noise_of(dir);
   rt::LatestValue<StateSnapshot> state;
   core::CameraCalibration cam0 = cam0_of(dir);
   if (miscalibrate) miscalibrate(cam0);
-  VisualInertialEstimator vi(fault_vi_config(), noise, cam0, state);
+  VisualInertialEstimatorConfig vc = fault_vi_config();
+  if (configure) configure(vc);
+  VisualInertialEstimator vi(vc, noise, cam0, state);
   CameraCase out;
   out.f = replay_faulty(dir, vi, state, noise);
   out.counters = vi.counters();
+  out.time_offset_ms = 1e3 * vi.time_offset_s();
+  out.time_offset_sigma_ms = 1e3 * vi.time_offset_sigma_s();
   print(what, out.f.r);
   print_transitions(out.f.r);
   return out;
@@ -201,18 +209,45 @@ TEST(VisualInertialCameraInputFaults, TruncatedAndWrongSizeImageFiles) {
 }
 
 TEST(VisualInertialCameraInputFaults, CameraImuTimeOffset20ms) {
-  // Camera stamps 20 ms late, without online offset estimation (SmootherConfig::estimate_time_offset
-  // is off): the estimate degrades but must stay sane. The same recording without the offset is the
-  // reference.
+  // Camera stamps 20 ms late (td = -20 ms; the calibration says 0). Without online offset
+  // estimation the estimate degrades but must stay sane; with it (SmootherConfig::
+  // estimate_time_offset) td must come out at -20 ms and the error near that of the same recording
+  // without the offset, the reference. (On this corridor the offset costs little accuracy either
+  // way: 0.022-0.029 m not estimated against 0.026-0.028 m without it, in runs here.)
   const CameraCase clean = run_camera_case("vio_fw_vi_offset0", "");
-  const CameraCase c = run_camera_case("vio_fw_vi_offset20", "cam_time_offset_ms=20");
+  const fs::path dir = case_dir("vio_fw_vi_offset20");
+  simulate_into(dir, fault_sim_config("cam_time_offset_ms=20", 12.0));
+  const CameraCase c = replay_case(dir, "cam_time_offset_ms=20, not estimated");
+  const CameraCase online = replay_case(dir, "cam_time_offset_ms=20, estimated online", {},
+                                        [](VisualInertialEstimatorConfig& vc) { vc.smoother.estimate_time_offset = true; });
+  fs::remove_all(dir);
   expect_common(clean, 0.3);
   expect_common(c, 0.5);
-  const double tracking = status_share(c.f.r.publisher, EstimatorStatus::tracking);
-  EXPECT_GT(tracking, 0.7);
+  expect_common(online, 0.3);
+  EXPECT_GT(status_share(c.f.r.publisher, EstimatorStatus::tracking), 0.7);
+  EXPECT_GT(status_share(online.f.r.publisher, EstimatorStatus::tracking), 0.7);
+  EXPECT_EQ(c.time_offset_ms, 0.0) << "not estimated: the calibration's";
+  // A corridor drive excites td less than a handheld or flying camera would: within 3 sigma of the
+  // truth, sigma below 3 ms, and moved most of the way from the calibration's 0.
+  EXPECT_GT(online.time_offset_sigma_ms, 0.0);
+  EXPECT_LT(online.time_offset_sigma_ms, 3.0);
+  EXPECT_NEAR(online.time_offset_ms, -20.0, 3.0 * online.time_offset_sigma_ms);
+  EXPECT_LT(online.time_offset_ms, -12.0);
+  EXPECT_LT(online.f.r.ate_rmse_m, 1.3 * clean.f.r.ate_rmse_m + 0.01);
+  std::printf("time offset: estimated %.2f ms (sigma %.2f) for -20 ms; ATE %.3f m online, %.3f m not estimated, "
+              "%.3f m without the offset\n",
+              online.time_offset_ms, online.time_offset_sigma_ms, online.f.r.ate_rmse_m, c.f.r.ate_rmse_m,
+              clean.f.r.ate_rmse_m);
   fault_table_row("time: camera-IMU offset 20 ms, no online estimation (cam_time_offset_ms=20)",
                   "never lost; no reset; tracking > 70 %; ATE < 0.5 m",
                   format("ATE rmse %.3f m without the offset; ", clean.f.r.ate_rmse_m) + vi_measured(c.f, c.counters.resets));
+  fault_table_row("time: camera-IMU offset 20 ms, estimated online (estimate_time_offset)",
+                  "td within 3 sigma of -20 ms and below -12 ms, sigma < 3 ms; never lost; no reset; ATE < 1.3 x the run "
+                  "without the offset + 1 cm",
+                  format("td %.2f ms (sigma %.2f); ATE rmse %.3f m (not estimated %.3f m, without the offset %.3f m); ",
+                         online.time_offset_ms, online.time_offset_sigma_ms, online.f.r.ate_rmse_m, c.f.r.ate_rmse_m,
+                         clean.f.r.ate_rmse_m) +
+                      vi_measured(online.f, online.counters.resets));
 }
 
 }  // namespace

@@ -249,13 +249,66 @@ TEST(MarginalizationPrior, SchurComplementEqualsMarginalCovariance) {
   Eigen::Ref<Eigen::MatrixXd> Hr = H_sys;
   Eigen::Ref<Eigen::VectorXd> br = b_sys;
   std::vector<WindowState> kept{x0[0], x0[2]};
-  EXPECT_NEAR(prior.evaluate(kept.data(), &Hr, &br), 0.0, 1e-12);  // at x0: no energy, gradient b'
+  EXPECT_NEAR(prior.evaluate(kept.data(), nullptr, &Hr, &br), 0.0, 1e-12);  // at x0: no energy, gradient b'
   EXPECT_LT((H_sys.inverse() - P_kept).norm(), 1e-8 * P_kept.norm());
   // The minimiser of the marginal equals that of the joint: -H^-1 b restricted to the kept blocks.
   const Eigen::VectorXd joint = -P * b;
   const Eigen::VectorXd marg = -H_sys.ldlt().solve(b_sys);
   EXPECT_LT((marg.head(kStateDim) - joint.head(kStateDim)).norm(), 1e-8);
   EXPECT_LT((marg.tail(kStateDim) - joint.tail(kStateDim)).norm(), 1e-8);
+}
+
+TEST(MarginalizationPrior, AGlobalParameterSurvivesMarginalisationAndLandsAtItsSystemIndex) {
+  // Three states and one global (the time offset) trailing them. Marginalising the first state must
+  // leave the inverse of the covariance over [state 1, state 2, global]; evaluated into a system
+  // that holds one more frame than the prior, the global's rows and columns land at the index given
+  // and nothing lands in the extra frame's block.
+  std::mt19937 rng(6);
+  std::normal_distribution<double> n(0.0, 1.0);
+  const int D = 3 * kStateDim + 1;
+  Eigen::MatrixXd M(D, D);
+  for (int i = 0; i < D; ++i) {
+    for (int j = 0; j < D; ++j) M(i, j) = n(rng);
+  }
+  const Eigen::MatrixXd H = M * M.transpose() + Eigen::MatrixXd::Identity(D, D);
+  Eigen::VectorXd b(D);
+  for (int i = 0; i < D; ++i) b[i] = n(rng);
+  std::vector<WindowState> x0{random_state(rng, 0), random_state(rng, 1), random_state(rng, 2)};
+  const double td0 = 0.004;
+  MarginalizationPrior prior(4, 1);
+  ASSERT_EQ(prior.global_dims(), 1);
+  prior.set(3, H, b, x0.data(), &td0);
+  prior.marginalize_frame(0);
+  ASSERT_EQ(prior.frames(), 2);
+  EXPECT_DOUBLE_EQ(prior.global_linearization_point(0), td0);
+
+  const Eigen::MatrixXd P_kept = H.inverse().bottomRightCorner(D - kStateDim, D - kStateDim);
+  const int S = 3 * kStateDim + 1;  // system: 3 frames, the global at 45
+  Eigen::MatrixXd H_sys = Eigen::MatrixXd::Zero(S, S);
+  Eigen::VectorXd b_sys = Eigen::VectorXd::Zero(S);
+  Eigen::Ref<Eigen::MatrixXd> Hr = H_sys;
+  Eigen::Ref<Eigen::VectorXd> br = b_sys;
+  std::vector<WindowState> kept{x0[1], x0[2]};
+  EXPECT_NEAR(prior.evaluate(kept.data(), &td0, &Hr, &br, 3 * kStateDim), 0.0, 1e-12);
+  EXPECT_EQ(H_sys.block(2 * kStateDim, 0, kStateDim, S).norm(), 0.0) << "the prior's frames are 0 and 1";
+  Eigen::MatrixXd H_prior(2 * kStateDim + 1, 2 * kStateDim + 1);
+  H_prior << H_sys.topLeftCorner(2 * kStateDim, 2 * kStateDim), H_sys.block(0, S - 1, 2 * kStateDim, 1),
+      H_sys.block(S - 1, 0, 1, 2 * kStateDim), H_sys(S - 1, S - 1);
+  EXPECT_LT((H_prior.inverse() - P_kept).norm(), 1e-8 * P_kept.norm());
+  // The global's energy: moved by 1 ms off its linearisation point, 1/2 H_gg dg^2 + b_g dg.
+  Eigen::VectorXd e = Eigen::VectorXd::Zero(2 * kStateDim + 1);
+  e[2 * kStateDim] = 1e-3;
+  Eigen::VectorXd b_prior(2 * kStateDim + 1);
+  b_prior << b_sys.head(2 * kStateDim), b_sys[S - 1];
+  const double td = td0 + 1e-3;
+  EXPECT_NEAR(prior.evaluate(kept.data(), &td), b_prior.dot(e) + 0.5 * e.dot(H_prior * e), 1e-12);
+  // A prior from a covariance needs the global's sigma.
+  MarginalizationPrior start(2, 1);
+  EXPECT_FALSE(start.set_from_covariance(x0[0], Matrix15d::Identity()));
+  const double sigma = 0.02;
+  ASSERT_TRUE(start.set_from_covariance(x0[0], Matrix15d::Identity(), &td0, &sigma));
+  const double off = td0 + 0.01;
+  EXPECT_NEAR(start.evaluate(x0.data(), &off), 0.5 * 0.01 * 0.01 / (sigma * sigma), 1e-12);
 }
 
 TEST(MarginalizationPrior, EnergyIsQuadraticInTheTangent) {

@@ -34,6 +34,8 @@ struct ScenarioOptions {
   std::size_t max_features = 150;
   bool stereo = false;
   unsigned seed = 7;
+  // Camera stamps are late by -td: a frame taken at t is stamped t - td (t_imu = t_cam + td).
+  double camera_time_offset_s = 0.0;
 };
 
 class Scenario {
@@ -126,11 +128,11 @@ class Scenario {
     return m;
   }
 
-  // The tracked frame at t_ns (camera clock = IMU clock here).
+  // The tracked frame taken at t_ns (IMU clock), stamped on the camera clock (t_ns - td).
   TrackedFrame frame(int64_t t_ns) {
     const WindowState x = truth(t_ns);
     TrackedFrame f;
-    f.t_ns = t_ns;
+    f.t_ns = t_ns - static_cast<int64_t>(std::llround(o_.camera_time_offset_s * 1e9));
     const Eigen::Isometry3d T_w_i = [&] {
       Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
       T.linear() = x.nav.R_w_i;

@@ -14,12 +14,13 @@ namespace {
 
 TEST(SmootherAlloc, ReplacementIsActive) { EXPECT_TRUE(rt::alloc_guard::replacement_active()); }
 
-void run_allocation_free(bool stereo) {
+void run_allocation_free(bool stereo, bool estimate_time_offset = false) {
   test::ScenarioOptions o;
   o.stereo = stereo;
   test::Scenario sc(o);
   SmootherConfig cfg;
   cfg.time_budget_ms = 1e9;  // deterministic iterations whatever the build's speed
+  cfg.estimate_time_offset = estimate_time_offset;
   SlidingWindowSmoother sm(cfg, sc.noise(), sc.cam0(), stereo ? &sc.cam1() : nullptr);
   const int64_t t0 = 1'000'000'000, dt_imu = 5'000'000, dt_cam = 50'000'000;
   const int64_t t_end = t0 + 8'000'000'000, t_guard = t0 + 3'000'000'000;
@@ -37,7 +38,8 @@ void run_allocation_free(bool stereo) {
     rt::AllocGuard g;
     sm.add_imu(m);
     if (m.t_ns == t0) sm.initialize(sc.truth(t0), test::scenario_initial_covariance());
-    if (next_frame < frames.size() && frames[next_frame].t_ns == m.t_ns) {
+    // Each frame a camera period late, so the IMU covers it whatever the estimated offset.
+    if (next_frame < frames.size() && frames[next_frame].t_ns + dt_cam == m.t_ns) {
       const SmootherUpdate u = sm.add_frame(frames[next_frame++]);
       EXPECT_EQ(u.rejection, FrameRejection::kNone);
       if (guarded) {
@@ -58,6 +60,10 @@ void run_allocation_free(bool stereo) {
 
 TEST(SmootherAlloc, MonocularSteadyStateAllocatesNothing) { run_allocation_free(false); }
 TEST(SmootherAlloc, StereoSteadyStateAllocatesNothing) { run_allocation_free(true); }
+TEST(SmootherAlloc, TimeOffsetEstimationAllocatesNothing) {
+  run_allocation_free(false, true);
+  run_allocation_free(true, true);
+}
 
 }  // namespace
 }  // namespace vio::core

@@ -26,6 +26,9 @@ struct RunResult {
   Eigen::Vector3d final_gyro_bias = Eigen::Vector3d::Zero();
   Eigen::Vector3d final_accel_bias = Eigen::Vector3d::Zero();
   double nees_position = 0.0;  // of the final state
+  double time_offset_s = 0.0;  // the smoother's final td and its sigma
+  double time_offset_sigma_s = 0.0;
+  double time_offset_settled_s = -1.0;  // since the start, when td came within 2 ms of the truth for good
 };
 
 RunResult run(test::ScenarioOptions o, double duration_s, SmootherConfig cfg = {}) {
@@ -62,8 +65,9 @@ RunResult run(test::ScenarioOptions o, double duration_s, SmootherConfig cfg = {
     if (t == t0) {
       EXPECT_TRUE(sm.initialize(x0, test::scenario_initial_covariance()));
     }
-    if (t > t0 && (t - t0) % dt_cam == 0) {
-      const SmootherUpdate u = sm.add_frame(sc.frame(t));
+    // Each frame one camera period after it was taken, so the IMU covers it whatever its stamp's offset.
+    if (t > t0 + dt_cam && (t - t0) % dt_cam == 0) {
+      const SmootherUpdate u = sm.add_frame(sc.frame(t - dt_cam));
       EXPECT_EQ(u.rejection, FrameRejection::kNone);
       solve_ms += u.solve_ms;
       iterations += u.iterations;
@@ -72,8 +76,14 @@ RunResult run(test::ScenarioOptions o, double duration_s, SmootherConfig cfg = {
       if (t - t0 > 2'000'000'000) r.min_observed = std::min(r.min_observed, u.observed_landmarks);
       r.marginalized += u.marginalized_oldest ? 1 : 0;
       r.dropped += u.dropped_frame ? 1 : 0;
-      const WindowState truth = sc.truth(t);
+      const WindowState truth = sc.truth(sm.newest().nav.t_ns);
       r.max_position_error_m = std::max(r.max_position_error_m, (sm.newest().nav.p_w - truth.nav.p_w).norm());
+      const bool settled = std::abs(sm.time_offset_s() - o.camera_time_offset_s) < 2e-3;
+      if (!settled) {
+        r.time_offset_settled_s = -1.0;
+      } else if (r.time_offset_settled_s < 0.0) {
+        r.time_offset_settled_s = static_cast<double>(t - t0) * 1e-9;
+      }
     }
   }
   const WindowState& est = sm.newest();
@@ -88,13 +98,16 @@ RunResult run(test::ScenarioOptions o, double duration_s, SmootherConfig cfg = {
   r.final_gyro_bias = est.bias.gyro_rps;
   r.final_accel_bias = est.bias.accel_mps2;
   r.nees_position = dp.dot(sm.newest_covariance().block<3, 3>(kPos, kPos).inverse() * dp);
+  r.time_offset_s = sm.time_offset_s();
+  r.time_offset_sigma_s = sm.time_offset_sigma_s();
   std::printf("final |dp| %.3f m (max %.3f), |dR| %.3f deg, |dv| %.3f m/s; dead reckoning %.2f m; frames <= %d, "
               "observed >= %d, marginalised %d, dropped %d, %.2f ms/update (%.1f iterations), bg (%.4f %.4f %.4f), ba (%.3f %.3f %.3f), "
-              "position NEES %.2f\n",
+              "position NEES %.2f, td %.2f ms (sigma %.2f, settled after %.2f s)\n",
               r.final_position_error_m, r.max_position_error_m, r.final_rotation_error_deg, r.final_velocity_error_mps,
               r.dead_reckoning_error_m, r.max_frames, r.min_observed, r.marginalized, r.dropped, r.mean_solve_ms, r.mean_iterations,
               r.final_gyro_bias.x(), r.final_gyro_bias.y(), r.final_gyro_bias.z(), r.final_accel_bias.x(),
-              r.final_accel_bias.y(), r.final_accel_bias.z(), r.nees_position);
+              r.final_accel_bias.y(), r.final_accel_bias.z(), r.nees_position, 1e3 * r.time_offset_s,
+              1e3 * r.time_offset_sigma_s, r.time_offset_settled_s);
   return r;
 }
 
@@ -120,6 +133,32 @@ TEST(SlidingWindowSmoother, StereoStaysOnTheTrajectory) {
   EXPECT_LT(r.final_rotation_error_deg, 1.0);
   EXPECT_LT(r.final_velocity_error_mps, 0.1);
   EXPECT_LT((r.final_gyro_bias - o.gyro_bias).norm(), 1e-3);
+}
+
+TEST(SlidingWindowSmoother, EstimatesTheCameraImuTimeOffsetOnline) {
+  // Camera stamps 20 ms late (td = -20 ms; the calibration says 0). Without estimation the window
+  // fits images to states 20 ms off; with it td converges and the error returns to that of a
+  // recording without the offset. With no offset the estimate must stay at 0.
+  test::ScenarioOptions o;
+  o.camera_time_offset_s = -0.020;
+  const RunResult fixed = run(o, 15.0);
+  SmootherConfig online;
+  online.estimate_time_offset = true;
+  const RunResult est = run(o, 15.0, online);
+  test::ScenarioOptions none;
+  const RunResult clean = run(none, 15.0, online);
+  const RunResult reference = run(none, 15.0);
+  EXPECT_NEAR(est.time_offset_s, -0.020, 1e-3);
+  EXPECT_GT(est.time_offset_settled_s, 0.0) << "td within 2 ms of the truth from some frame on";
+  EXPECT_LT(est.time_offset_settled_s, 5.0);
+  EXPECT_GT(est.time_offset_sigma_s, 0.0);
+  EXPECT_LT(est.time_offset_sigma_s, 2e-3);
+  EXPECT_LT(std::abs(est.time_offset_s - -0.020), 4.0 * est.time_offset_sigma_s + 2e-4) << "consistent sigma";
+  EXPECT_NEAR(clean.time_offset_s, 0.0, 1e-3);
+  EXPECT_EQ(fixed.time_offset_s, 0.0) << "not estimated: the calibration's";
+  EXPECT_LT(est.max_position_error_m, fixed.max_position_error_m);
+  EXPECT_LT(est.max_position_error_m, 1.5 * reference.max_position_error_m + 0.02);
+  EXPECT_LT(clean.max_position_error_m, 1.5 * reference.max_position_error_m + 0.02);
 }
 
 TEST(SlidingWindowSmoother, TimeBudgetBoundsTheIterations) {
@@ -183,7 +222,12 @@ TEST(SlidingWindowSmoother, RejectsAnUnusableConfiguration) {
   c.max_imu_gap_s = 0.0;
   EXPECT_THROW(SlidingWindowSmoother(c, sc.noise(), sc.cam0()), std::invalid_argument);
   c = SmootherConfig{};
-  c.estimate_time_offset = true;  // not in this build: refused, not silently ignored
+  c.estimate_time_offset = true;
+  EXPECT_NO_THROW(SlidingWindowSmoother(c, sc.noise(), sc.cam0()));
+  c.time_offset_sigma_s = 0.0;
+  EXPECT_THROW(SlidingWindowSmoother(c, sc.noise(), sc.cam0()), std::invalid_argument);
+  c = SmootherConfig{};
+  c.estimate_extrinsics = true;  // not in this build: refused, not silently ignored
   EXPECT_THROW(SlidingWindowSmoother(c, sc.noise(), sc.cam0()), std::invalid_argument);
 }
 

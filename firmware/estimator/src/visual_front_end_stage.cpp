@@ -27,7 +27,8 @@ VisualFrontEndStage::VisualFrontEndStage(const core::FrontEndConfig& config, con
       bias_source_(bias_source),
       front_end_(make_front_end(config, cam0, cam1)),
       gyro_(kGyroBufferSamples),
-      scratch_(noise) {
+      scratch_(noise),
+      td_ns_(static_cast<std::int64_t>(std::llround(cam0.td_s * 1e9))) {
   for (FrontEndResult& r : results_) r.tracked.features.reserve(2 * config.detector.max_features + 16);
 }
 
@@ -68,7 +69,7 @@ void VisualFrontEndStage::process(const hal::Frame& frame, std::size_t slot) noe
   // A header over the driver's buffer: no copy. The front end only reads it.
   const cv::Mat img(static_cast<int>(frame.info.height), static_cast<int>(frame.info.width), CV_8UC1,
                     const_cast<std::uint8_t*>(frame.data), frame.info.stride_bytes);
-  const std::int64_t t_imu = frame.info.t_ns + static_cast<std::int64_t>(std::llround(cam0_.td_s * 1e9));
+  const std::int64_t t_imu = frame.info.t_ns + td_ns_.load(std::memory_order_relaxed);
   // The rotation prior for KLT: the camera's rotation between the frames, R_c1_c0 = R_i_c^T R_i0_i1^T R_i_c.
   Eigen::Matrix3d R_c1_c0 = Eigen::Matrix3d::Identity();
   if (have_prev_frame_) {

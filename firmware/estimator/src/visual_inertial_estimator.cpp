@@ -40,10 +40,20 @@ VisualInertialEstimator::VisualInertialEstimator(const VisualInertialEstimatorCo
       out_(out),
       initializer_(with_gauge(config.static_init), noise),
       dynamic_initializer_(config.dynamic_init_config, noise, cam0),
-      td_ns_(static_cast<std::int64_t>(std::llround(cam0.td_s * 1e9))),
       smoother_(config.smoother, noise, cam0, cam1),
       front_end_(config.front_end, noise, cam0, cam1, out),
-      dead_reckoning_(smoother_.effective_noise()) {}
+      dead_reckoning_(smoother_.effective_noise()) {
+  pending_.features.reserve(2 * config.front_end.detector.max_features + 16);
+  publish_time_offset();
+}
+
+void VisualInertialEstimator::publish_time_offset() {
+  const auto td_ns = static_cast<std::int64_t>(std::llround(smoother_.time_offset_s() * 1e9));
+  td_ns_.store(td_ns, std::memory_order_relaxed);
+  td_sigma_ns_.store(static_cast<std::int64_t>(std::llround(smoother_.time_offset_sigma_s() * 1e9)),
+                     std::memory_order_relaxed);
+  front_end_.set_time_offset_ns(td_ns);
+}
 
 VisualInertialEstimator::~VisualInertialEstimator() = default;
 
@@ -98,7 +108,8 @@ void VisualInertialEstimator::start_moving(const core::ImuMeasurement& m) {
 }
 
 void VisualInertialEstimator::try_dynamic_start(const core::TrackedFrame& tracked) {
-  const core::ViInitStatus st = dynamic_initializer_.add_frame(tracked, tracked.t_ns + td_ns_, smoother_.imu_buffer());
+  const core::ViInitStatus st = dynamic_initializer_.add_frame(tracked, tracked.t_ns + td_ns_.load(std::memory_order_relaxed),
+                                                              smoother_.imu_buffer());
   const core::VisualInertialInitialization& r = dynamic_initializer_.result();
   dynamic_init_attempts_.store(static_cast<std::uint64_t>(r.attempts), std::memory_order_relaxed);
   if (st != core::ViInitStatus::kInitialized) return;
@@ -134,6 +145,10 @@ void VisualInertialEstimator::on_imu(const hal::ImuSample& sample) noexcept {
   if (!smoother_.add_imu(m)) return;  // not after the previous sample, or not finite
   t_last_imu_ns_ = m.t_ns;
   if (t_first_imu_ns_ < 0) t_first_imu_ns_ = m.t_ns;
+  if (has_pending_ && m.t_ns >= pending_t_imu_ns_) {
+    has_pending_ = false;
+    use_tracked(pending_);
+  }
   if (!started_) {
     const core::StaticInitStatus st = initializer_.add(m);
     if (st == core::StaticInitStatus::kMoving && config_.moving_start_after_s > 0.0 &&
@@ -209,8 +224,28 @@ void VisualInertialEstimator::use(const FrontEndResult& r) noexcept {
     }
     return;
   }
-  const core::TrackedFrame& tracked = r.tracked;
+  if (has_pending_) {
+    // A newer frame while one still waits for the IMU (an offset beyond a frame period): the older
+    // one is given up.
+    has_pending_ = false;
+    frames_rejected_.fetch_add(1, std::memory_order_relaxed);
+  }
+  use_tracked(r.tracked);
+}
+
+void VisualInertialEstimator::use_tracked(const core::TrackedFrame& tracked) noexcept {
   core::SmootherUpdate u = smoother_.add_frame(tracked);
+  if (u.rejection == core::FrameRejection::kImuNotCovering && t_last_imu_ns_ >= tracked.t_ns &&
+      t_last_imu_ns_ < u.t_ns && &tracked != &pending_) {
+    // The IMU has reached the camera stamp but not the frame's IMU time (stamp + td): the pipeline
+    // hands frames over by their camera stamp, and a positive offset (as calibrated, or as
+    // estimated online) puts them later. Kept (a copy into reserved storage) until the IMU reaches
+    // it. (Short of the stamp itself the IMU has a hole, saturated samples left out: not held.)
+    pending_ = tracked;
+    pending_t_imu_ns_ = u.t_ns;
+    has_pending_ = true;
+    return;
+  }
   if ((u.rejection == core::FrameRejection::kImuGap || u.rejection == core::FrameRejection::kImuNotCovering) &&
       t_last_imu_ns_ >= u.t_ns) {
     // The IMU has reached past this frame, across a hole longer than the smoother bridges (or than
@@ -227,6 +262,7 @@ void VisualInertialEstimator::use(const FrontEndResult& r) noexcept {
   }
   frames_used_.fetch_add(1, std::memory_order_relaxed);
   if (u.keyframe) keyframes_.fetch_add(1, std::memory_order_relaxed);
+  if (config_.smoother.estimate_time_offset) publish_time_offset();
   const core::WindowState& x = smoother_.newest();
   if (diverged(x)) {
     restart_from(last_good_, true);

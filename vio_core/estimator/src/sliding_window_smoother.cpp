@@ -63,10 +63,10 @@ Vector6d pose_part(const Eigen::VectorXd& x, int a) {
 double huber_cost(double s, double k) { return s <= k * k ? s : 2.0 * k * std::sqrt(s) - k * k; }
 double huber_weight(double s, double k) { return s <= k * k ? 1.0 : k / std::sqrt(s); }
 
-Eigen::Isometry3d body_to_world(const WindowState& x) {
+Eigen::Isometry3d body_to_world(const BodyPose& x) {
   Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
-  T.linear() = x.nav.R_w_i;
-  T.translation() = x.nav.p_w;
+  T.linear() = x.R_w_i;
+  T.translation() = x.p_w;
   return T;
 }
 
@@ -81,8 +81,9 @@ SlidingWindowSmoother::SlidingWindowSmoother(const SmootherConfig& config, const
       T_i_c0_(cam0.T_i_c),
       T_i_c1_(cam1 != nullptr ? cam1->T_i_c : cam0.T_i_c),
       stereo_(cam1 != nullptr),
+      estimate_td_(config.estimate_time_offset),
       imu_(static_cast<std::size_t>(noise.rate_hz > 0.0 ? 60.0 * noise.rate_hz : 12000.0)),
-      prior_(kMaxWindowFrames) {
+      prior_(kMaxWindowFrames, config.estimate_time_offset ? 1 : 0) {
   auto bad = [](const std::string& what) { throw std::invalid_argument("SlidingWindowSmoother: " + what); };
   if (config.window_keyframes < 2 || config.window_keyframes + 1 > kMaxWindowFrames) {
     bad("window_keyframes must be in [2, " + std::to_string(kMaxWindowFrames - 1) + "], got " +
@@ -94,8 +95,8 @@ SlidingWindowSmoother::SlidingWindowSmoother(const SmootherConfig& config, const
   if (!(config.imu_noise_scale > 0.0)) bad("imu_noise_scale must be > 0");
   if (!(config.max_imu_gap_s > 0.0)) bad("max_imu_gap_s must be > 0");
   if (config.min_observations < 2) bad("min_observations must be >= 2");
+  if (config.estimate_time_offset && !(config.time_offset_sigma_s > 0.0)) bad("time_offset_sigma_s must be > 0");
   // Accepted by the configuration for forward compatibility; refused rather than ignored.
-  if (config.estimate_time_offset) bad("estimate_time_offset: online time-offset estimation is not in this build");
   if (config.estimate_extrinsics) bad("estimate_extrinsics: online extrinsic refinement is not in this build");
   if (!(noise.gyro_noise_density > 0.0 && noise.accel_noise_density > 0.0 && noise.gyro_random_walk > 0.0 &&
         noise.accel_random_walk > 0.0)) {
@@ -106,7 +107,8 @@ SlidingWindowSmoother::SlidingWindowSmoother(const SmootherConfig& config, const
   noise_.accel_noise_density *= config.imu_noise_scale;
   noise_.gyro_random_walk *= config.imu_noise_scale;
   noise_.accel_random_walk *= config.imu_noise_scale;
-  td_ns_ = static_cast<int64_t>(std::llround(cam0.td_s * 1e9));
+  td_s_ = static_cast<double>(std::llround(cam0.td_s * 1e9)) * 1e-9;
+  td_sigma_s_ = estimate_td_ ? config.time_offset_sigma_s : 0.0;
   fx_ = cam0.fx_px / config.reprojection_sigma_px;
   fy_ = cam0.fy_px / config.reprojection_sigma_px;
   huber_k_ = config.huber_threshold_px / config.reprojection_sigma_px;
@@ -119,7 +121,7 @@ SlidingWindowSmoother::SlidingWindowSmoother(const SmootherConfig& config, const
   landmarks_.resize(kMaxLandmarks);
   schur_.resize(kMaxLandmarks);
   rho_backup_.resize(kMaxLandmarks);
-  const int D = kStateDim * kMaxWindowFrames;
+  const int D = kStateDim * kMaxWindowFrames + 1;  // + the time offset
   H_ = Eigen::MatrixXd::Zero(D, D);
   A_ = Eigen::MatrixXd::Zero(D, D);
   b_ = Eigen::VectorXd::Zero(D);
@@ -140,8 +142,12 @@ bool SlidingWindowSmoother::add_imu(const ImuMeasurement& m) {
 
 bool SlidingWindowSmoother::initialize(const WindowState& x0, const Matrix15d& covariance) {
   reset();
-  if (!prior_.set_from_covariance(x0, covariance)) return false;
+  // The time offset starts from the current estimate with the configured uncertainty (after a
+  // restart too: what the old window knew about it is not carried over).
+  td_sigma_s_ = estimate_td_ ? config_.time_offset_sigma_s : 0.0;
+  if (!prior_.set_from_covariance(x0, covariance, &td_s_, &td_sigma_s_)) return false;
   states_[0] = x0;
+  frame_td_s_[0] = td_s_;
   keyframe_[0] = 1;
   frames_ = 1;
   newest_covariance_ = covariance;
@@ -174,6 +180,21 @@ int SlidingWindowSmoother::find_landmark(uint64_t id) const {
   return lo;  // insertion position; a match when landmarks_[lo].id == id
 }
 
+Vector6d SlidingWindowSmoother::camera_time_rate(int k) const {
+  const WindowState& x = states_[static_cast<std::size_t>(k)];
+  Vector6d r;
+  r << frame_gyro_rps_[static_cast<std::size_t>(k)] - x.bias.gyro_rps, x.nav.v_w;
+  return r;
+}
+
+BodyPose SlidingWindowSmoother::camera_time_pose(int k) const {
+  if (!estimate_td_) return pose(k);
+  const WindowState& x = states_[static_cast<std::size_t>(k)];
+  const double dt = td_s_ - frame_td_s_[static_cast<std::size_t>(k)];
+  const Vector6d rate = camera_time_rate(k);
+  return {x.nav.R_w_i * so3_exp(rate.head<3>() * dt), x.nav.p_w + rate.tail<3>() * dt};
+}
+
 BodyPose SlidingWindowSmoother::pose(int k) const {
   const WindowState& x = states_[static_cast<std::size_t>(k)];
   return {x.nav.R_w_i, x.nav.p_w};
@@ -181,7 +202,8 @@ BodyPose SlidingWindowSmoother::pose(int k) const {
 
 SmootherUpdate SlidingWindowSmoother::add_frame(const TrackedFrame& frame) {
   SmootherUpdate u;
-  u.t_ns = frame.t_ns + td_ns_;
+  const auto td_ns = static_cast<int64_t>(std::llround(td_s_ * 1e9));
+  u.t_ns = frame.t_ns + td_ns;
   if (frames_ == 0) {
     u.rejection = FrameRejection::kNotInitialized;
     return u;
@@ -195,6 +217,15 @@ SmootherUpdate SlidingWindowSmoother::add_frame(const TrackedFrame& frame) {
   refresh_preintegrations(u);
   u.rejection = append_frame(u.t_ns);
   if (u.rejection != FrameRejection::kNone) return u;
+  frame_td_s_[static_cast<std::size_t>(frames_ - 1)] = static_cast<double>(td_ns) * 1e-9;
+  if (estimate_td_) {
+    // The gyro sample at or before the frame's time (the rate the camera-time pose turns with).
+    bool first = true;
+    imu_.visit_from(u.t_ns, [this, &first](const ImuMeasurement& m) {
+      if (first) frame_gyro_rps_[static_cast<std::size_t>(frames_ - 1)] = m.gyro_rps;
+      first = false;
+    });
+  }
   associate(frame, u);
   u.keyframe = decide_keyframe(frame);
   keyframe_[static_cast<std::size_t>(frames_ - 1)] = u.keyframe ? 1 : 0;
@@ -315,16 +346,17 @@ bool SlidingWindowSmoother::triangulate(const Landmark& l, double& rho) const {
   // Depth d along the host bearing b from every other observation m (normalised, in camera c of
   // frame j): m x (R_cj_ch b d + t_cj_ch) = 0, two linear equations in d per observation, solved in
   // least squares: d = -sum (A.c) / sum (A.A), A = m x R b, c = m x t.
-  const Eigen::Isometry3d T_w_ch = body_to_world(states_[static_cast<std::size_t>(l.host)]) * T_i_c0_;
+  const Eigen::Isometry3d T_w_ch = body_to_world(camera_time_pose(l.host)) * T_i_c0_;
   double num = 0.0, den = 0.0, max_angle = 0.0;
-  const Eigen::Vector3d ray_h = (T_w_ch.linear() * l.bearing_h).normalized();
+  const Eigen::Vector3d& b = l.bearing_h;
+  const Eigen::Vector3d ray_h = (T_w_ch.linear() * b).normalized();
   for (int o = 0; o < l.observation_count; ++o) {
     const LandmarkObservation& ob = l.observations[static_cast<std::size_t>(o)];
     if (ob.frame == l.host && ob.camera == 0) continue;
-    const Eigen::Isometry3d T_w_cj = body_to_world(states_[static_cast<std::size_t>(ob.frame)]) * T_i_c(ob.camera);
+    const Eigen::Isometry3d T_w_cj = body_to_world(camera_time_pose(ob.frame)) * T_i_c(ob.camera);
     const Eigen::Isometry3d T_cj_ch = T_w_cj.inverse() * T_w_ch;
     const Eigen::Vector3d m(ob.xy.x(), ob.xy.y(), 1.0);
-    const Eigen::Vector3d A = m.cross(T_cj_ch.linear() * l.bearing_h);
+    const Eigen::Vector3d A = m.cross(T_cj_ch.linear() * b);
     const Eigen::Vector3d c = m.cross(T_cj_ch.translation());
     num += A.dot(c);
     den += A.dot(A);
@@ -359,7 +391,9 @@ double SlidingWindowSmoother::landmark_terms(int li, bool jacobians) {
   s.H_ll = 0.0;
   s.b_l = 0.0;
   s.frame_mask = 0;
-  const ReprojectionHost host = make_reprojection_host(pose(l.host), T_i_c0_, l.bearing_h, l.rho);
+  s.g_td = 0.0;
+  const ReprojectionHost host = make_reprojection_host(camera_time_pose(l.host), T_i_c0_, l.bearing_h, l.rho);
+  const Vector6d host_rate = estimate_td_ ? camera_time_rate(l.host) : Vector6d::Zero();
   double cost = 0.0;
   ReprojectionJacobians J;
   const int h = l.host;
@@ -392,6 +426,22 @@ double SlidingWindowSmoother::landmark_terms(int li, bool jacobians) {
     const Eigen::Vector2d wr = w * r;
     const Eigen::Vector2d wJr = w * J.d_rho;
     const int t = ob.frame;
+    if (estimate_td_) {
+      // Both camera-time poses move with td at their [w; v] (already whitened Jacobians). The state
+      // Jacobians above are taken at the camera-time pose: for the rotation that is the state's
+      // right perturbation turned by Exp(w dt) (dt <= a few tens of ms), left out.
+      const Eigen::Vector2d J_td = J.d_host * host_rate + J.d_target * camera_time_rate(t);
+      const Eigen::Vector2d wJtd = w * J_td;
+      H_td_td_direct_ += wJtd.dot(J_td);
+      b_td_direct_ += wr.dot(J_td);
+      s.g_td += wJtd.dot(J.d_rho);
+      if (h == t) {
+        H_pose_td_direct_[static_cast<std::size_t>(h)].noalias() += (J.d_host + J.d_target).transpose() * wJtd;
+      } else {
+        H_pose_td_direct_[static_cast<std::size_t>(h)].noalias() += J.d_host.transpose() * wJtd;
+        H_pose_td_direct_[static_cast<std::size_t>(t)].noalias() += J.d_target.transpose() * wJtd;
+      }
+    }
     if (h == t) {
       // Stereo observation at the anchor: one body state, both Jacobians act on it.
       const Matrix26d Jp = J.d_host + J.d_target;
@@ -426,16 +476,20 @@ double SlidingWindowSmoother::landmark_terms(int li, bool jacobians) {
 
 double SlidingWindowSmoother::linearize(Scope scope) {
   const int D = kStateDim * frames_;
+  const int N = system_size();
   prepare_targets();
-  H_fixed_.topLeftCorner(D, D).setZero();
-  b_fixed_.head(D).setZero();
+  H_fixed_.topLeftCorner(N, N).setZero();
+  b_fixed_.head(N).setZero();
   for (int a = 0; a < frames_; ++a) {
     b_pose_direct_[static_cast<std::size_t>(a)].setZero();
+    H_pose_td_direct_[static_cast<std::size_t>(a)].setZero();
     for (int c = a; c < frames_; ++c) H_pose_direct_[static_cast<std::size_t>(a * kMaxWindowFrames + c)].setZero();
   }
+  H_td_td_direct_ = 0.0;
+  b_td_direct_ = 0.0;
   Eigen::Ref<Eigen::MatrixXd> H = H_fixed_;
   Eigen::Ref<Eigen::VectorXd> b = b_fixed_;
-  double cost = prior_.evaluate(states_.data(), &H, &b);
+  double cost = prior_.evaluate(states_.data(), &td_s_, &H, &b, D);
   const int last_imu = scope == Scope::kOldestFrame ? std::min(frames_ - 1, 1) : frames_ - 1;
   for (int k = 1; k <= last_imu; ++k) {
     const double chi2 = linearize_imu_factor(preintegrations_[static_cast<std::size_t>(k)], noise_,
@@ -483,14 +537,29 @@ void SlidingWindowSmoother::scatter_pose_system() {
       H_.block<3, 3>(rc + kPos, ra + kPos) += M.block<3, 3>(3, 3).transpose();
     }
   }
+  if (!estimate_td_) return;
+  const int d = kStateDim * frames_;  // the time offset's row and column
+  for (int a = 0; a < frames_; ++a) {
+    const int ra = kStateDim * a;
+    const Vector6d& v = H_pose_td_[static_cast<std::size_t>(a)];
+    H_.block<3, 1>(ra + kRot, d) += v.head<3>();
+    H_.block<3, 1>(ra + kPos, d) += v.tail<3>();
+    H_.block<1, 3>(d, ra + kRot) += v.head<3>().transpose();
+    H_.block<1, 3>(d, ra + kPos) += v.tail<3>().transpose();
+  }
+  H_(d, d) += H_td_td_;
+  b_[d] += b_td_;
 }
 
 void SlidingWindowSmoother::assemble(double lambda) {
-  const int D = kStateDim * frames_;
+  const int N = system_size();
   for (int a = 0; a < frames_; ++a) {
     b_pose_[static_cast<std::size_t>(a)] = b_pose_direct_[static_cast<std::size_t>(a)];
+    H_pose_td_[static_cast<std::size_t>(a)] = H_pose_td_direct_[static_cast<std::size_t>(a)];
     for (int c = a; c < frames_; ++c) pose_block(a, c) = H_pose_direct_[static_cast<std::size_t>(a * kMaxWindowFrames + c)];
   }
+  H_td_td_ = H_td_td_direct_;
+  b_td_ = b_td_direct_;
   // Schur complement of each inverse depth: H -= g g^T / H_ll, b -= g b_l / H_ll, over the upper
   // triangle of the frames the landmark touches. H_ll carries the LM damping of the depth.
   std::array<int, kMaxWindowFrames> touched{};
@@ -506,27 +575,33 @@ void SlidingWindowSmoother::assemble(double lambda) {
       const int a = touched[static_cast<std::size_t>(i)];
       const Vector6d ga = inv * s.g[static_cast<std::size_t>(a)];
       b_pose_[static_cast<std::size_t>(a)] -= s.b_l * ga;
+      if (estimate_td_) H_pose_td_[static_cast<std::size_t>(a)] -= s.g_td * ga;
       for (int j = i; j < n; ++j) {
         const int c = touched[static_cast<std::size_t>(j)];
         pose_block(a, c).noalias() -= ga * s.g[static_cast<std::size_t>(c)].transpose();
       }
     }
+    if (estimate_td_) {
+      H_td_td_ -= inv * s.g_td * s.g_td;
+      b_td_ -= inv * s.g_td * s.b_l;
+    }
   }
-  H_.topLeftCorner(D, D) = H_fixed_.topLeftCorner(D, D);
-  b_.head(D) = b_fixed_.head(D);
+  H_.topLeftCorner(N, N) = H_fixed_.topLeftCorner(N, N);
+  b_.head(N) = b_fixed_.head(N);
   scatter_pose_system();
 }
 
 void SlidingWindowSmoother::prepare_targets() {
   for (int k = 0; k < frames_; ++k) {
-    targets_[static_cast<std::size_t>(2 * k)] = make_reprojection_target(pose(k), T_i_c0_);
-    if (stereo_) targets_[static_cast<std::size_t>(2 * k + 1)] = make_reprojection_target(pose(k), T_i_c1_);
+    const BodyPose p = camera_time_pose(k);
+    targets_[static_cast<std::size_t>(2 * k)] = make_reprojection_target(p, T_i_c0_);
+    if (stereo_) targets_[static_cast<std::size_t>(2 * k + 1)] = make_reprojection_target(p, T_i_c1_);
   }
 }
 
 double SlidingWindowSmoother::evaluate_cost() {
   prepare_targets();
-  double cost = prior_.evaluate(states_.data());
+  double cost = prior_.evaluate(states_.data(), &td_s_);
   for (int k = 1; k < frames_; ++k) {
     cost += 0.5 * linearize_imu_factor(preintegrations_[static_cast<std::size_t>(k)], noise_,
                                        states_[static_cast<std::size_t>(k - 1)], states_[static_cast<std::size_t>(k)], imu_lin_,
@@ -539,7 +614,8 @@ double SlidingWindowSmoother::evaluate_cost() {
 }
 
 void SlidingWindowSmoother::optimize(SmootherUpdate& u) {
-  const int D = kStateDim * frames_;
+  const int D = system_size();
+  const int td_index = kStateDim * frames_;
   double lambda = kInitialLambda;
   double cost = linearize(Scope::kAll);
   assemble(lambda);
@@ -572,18 +648,21 @@ void SlidingWindowSmoother::optimize(SmootherUpdate& u) {
     if (!dx.allFinite()) break;
     // Back up, step (frames, then depths by back-substitution), evaluate.
     for (int k = 0; k < frames_; ++k) states_backup_[static_cast<std::size_t>(k)] = states_[static_cast<std::size_t>(k)];
+    td_backup_s_ = td_s_;
+    const double dtd = estimate_td_ ? dx_[td_index] : 0.0;
     for (int k = 0; k < linearized_count_; ++k) {
       const int l = linearized_[static_cast<std::size_t>(k)];
       Landmark& lm = landmarks_[static_cast<std::size_t>(l)];
       rho_backup_[static_cast<std::size_t>(k)] = lm.rho;
       const LandmarkSchur& s = schur_[static_cast<std::size_t>(l)];
-      double g_dx = 0.0;
+      double g_dx = s.g_td * dtd;
       for (int a = 0; a < frames_; ++a) {
         if ((s.frame_mask & (1u << a)) != 0) g_dx += s.g[static_cast<std::size_t>(a)].dot(pose_part(dx_, a));
       }
       lm.rho += -(s.b_l + g_dx) / s.H_ll_damped;
     }
     for (int k = 0; k < frames_; ++k) state_plus(states_[static_cast<std::size_t>(k)], dx_.segment<kStateDim>(kStateDim * k));
+    td_s_ += dtd;
     const double new_cost = evaluate_cost();
     if (std::isfinite(new_cost) && new_cost < cost) {
       const double decrease = cost - new_cost;
@@ -597,6 +676,7 @@ void SlidingWindowSmoother::optimize(SmootherUpdate& u) {
       // Rejected: back to the linearisation point, whose linearisation is still stored; only the
       // damping changes.
       for (int k = 0; k < frames_; ++k) states_[static_cast<std::size_t>(k)] = states_backup_[static_cast<std::size_t>(k)];
+      td_s_ = td_backup_s_;
       for (int k = 0; k < linearized_count_; ++k) {
         landmarks_[static_cast<std::size_t>(linearized_[static_cast<std::size_t>(k)])].rho = rho_backup_[static_cast<std::size_t>(k)];
       }
@@ -620,7 +700,7 @@ void SlidingWindowSmoother::remove_outliers(SmootherUpdate& u) {
       linearization_current_ = false;
       continue;
     }
-    const ReprojectionHost host = make_reprojection_host(pose(l.host), T_i_c0_, l.bearing_h, l.rho);
+    const ReprojectionHost host = make_reprojection_host(camera_time_pose(l.host), T_i_c0_, l.bearing_h, l.rho);
     int kept = 0;
     for (int o = 0; o < l.observation_count; ++o) {
       const LandmarkObservation ob = l.observations[static_cast<std::size_t>(o)];
@@ -651,7 +731,9 @@ void SlidingWindowSmoother::update_newest_covariance() {
   // is L_nn L_nn^T, L_nn the bottom-right 15x15 block of L (block Cholesky: H_nn = L_nr L_nr^T +
   // L_nn L_nn^T and L_nr L_nr^T = H_nr H_rr^-1 H_rn). So Cov = L_nn^-T L_nn^-1: one factorisation
   // and a 15x15 triangular inverse, no solve over the whole window.
-  const int D = kStateDim * frames_;
+  // With the time offset estimated it is the last row, after the newest state: the same block of
+  // the factor then gives the joint covariance of [newest state, td].
+  const int D = system_size();
   // optimize() leaves the linearisation at the final estimate stored; only an outlier removal since
   // makes it stale.
   if (!linearization_current_) linearize(Scope::kAll);
@@ -661,10 +743,13 @@ void SlidingWindowSmoother::update_newest_covariance() {
   Eigen::Ref<Eigen::MatrixXd> A = A_.topLeftCorner(D, D);
   Eigen::LLT<Eigen::Ref<Eigen::MatrixXd>> llt(A);
   if (llt.info() != Eigen::Success) return;  // keep the previous one
-  Matrix15d L_nn_inv = Matrix15d::Identity();
-  A_.block<kStateDim, kStateDim>(D - kStateDim, D - kStateDim).triangularView<Eigen::Lower>().solveInPlace(L_nn_inv);
-  newest_covariance_.noalias() = L_nn_inv.transpose() * L_nn_inv;
-  newest_covariance_ = 0.5 * (newest_covariance_ + newest_covariance_.transpose()).eval();
+  const int n = D - kStateDim * (frames_ - 1);  // 15, or 16 with the time offset
+  using TailMatrix = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, 0, kStateDim + 1, kStateDim + 1>;
+  TailMatrix L_nn_inv = TailMatrix::Identity(n, n);
+  A_.block(D - n, D - n, n, n).triangularView<Eigen::Lower>().solveInPlace(L_nn_inv);
+  const TailMatrix cov = L_nn_inv.transpose() * L_nn_inv;
+  newest_covariance_ = 0.5 * (cov.topLeftCorner<kStateDim, kStateDim>() + cov.topLeftCorner<kStateDim, kStateDim>().transpose());
+  if (estimate_td_) td_sigma_s_ = std::sqrt(std::max(cov(kStateDim, kStateDim), 0.0));
 }
 
 void SlidingWindowSmoother::manage_window(SmootherUpdate& u) {
@@ -697,7 +782,7 @@ void SlidingWindowSmoother::marginalize_oldest() {
   // frame 0 itself is eliminated by the Schur complement inside the prior.
   linearize(Scope::kOldestFrame);
   assemble(0.0);
-  prior_.set(frames_, H_, b_, states_.data());
+  prior_.set(frames_, H_, b_, states_.data(), &td_s_);
   prior_.marginalize_frame(0);
   remove_frame_from_landmarks(0);
   shift_frames_down(0);
@@ -709,7 +794,7 @@ void SlidingWindowSmoother::remove_frame_from_landmarks(int k) {
     // Point in the world before the host may change (active landmarks keep their depth).
     Eigen::Vector3d p_w = Eigen::Vector3d::Zero();
     const bool had_depth = l.active && l.rho > 0.0;
-    if (had_depth) p_w = body_to_world(states_[static_cast<std::size_t>(l.host)]) * T_i_c0_ * (l.bearing_h / l.rho);
+    if (had_depth) p_w = body_to_world(camera_time_pose(l.host)) * T_i_c0_ * (l.bearing_h / l.rho);
     int kept = 0;
     for (int o = 0; o < l.observation_count; ++o) {
       LandmarkObservation ob = l.observations[static_cast<std::size_t>(o)];
@@ -742,7 +827,7 @@ void SlidingWindowSmoother::remove_frame_from_landmarks(int k) {
     l.host = new_host;
     l.bearing_h = Eigen::Vector3d(xy.x(), xy.y(), 1.0);
     if (had_depth) {
-      const Eigen::Vector3d p_c = (body_to_world(states_[static_cast<std::size_t>(new_host)]) * T_i_c0_).inverse() * p_w;
+      const Eigen::Vector3d p_c = (body_to_world(camera_time_pose(new_host)) * T_i_c0_).inverse() * p_w;
       l.active = p_c.z() > kMinDepthM && p_c.z() < kMaxDepthM;
       l.rho = l.active ? 1.0 / p_c.z() : 0.0;
     }
@@ -755,6 +840,8 @@ void SlidingWindowSmoother::shift_frames_down(int k) {
     states_[d] = states_[s];
     preintegrations_[d] = preintegrations_[s];
     keyframe_[d] = keyframe_[s];
+    frame_td_s_[d] = frame_td_s_[s];
+    frame_gyro_rps_[d] = frame_gyro_rps_[s];
   }
   --frames_;
   for (int li = 0; li < landmark_count_; ++li) {

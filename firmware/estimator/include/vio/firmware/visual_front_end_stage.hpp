@@ -7,6 +7,7 @@
 // the newest gyro bias the estimator published (read lock-free from its LatestValue), so the stage
 // shares no state with the estimator thread.
 #include <array>
+#include <atomic>
 #include <cstdint>
 
 #include "vio/core/camera/camera_calibration.hpp"
@@ -49,6 +50,9 @@ class VisualFrontEndStage final : public FrameStage {
   void process(const hal::Frame& frame, std::size_t slot) noexcept override;
   // The slot's result; the reader's (estimator thread) between hand-off and give-back.
   const FrontEndResult& result(std::size_t slot) const { return results_[slot]; }
+  // The camera-IMU time offset the gyro rotation prior uses (t_imu = t_cam + td): the calibration's
+  // until the estimator's online estimate is set (any thread).
+  void set_time_offset_ns(std::int64_t td_ns) noexcept { td_ns_.store(td_ns, std::memory_order_relaxed); }
 
  private:
   Eigen::Matrix3d gyro_rotation(std::int64_t t0_ns, std::int64_t t1_ns);
@@ -63,6 +67,7 @@ class VisualFrontEndStage final : public FrameStage {
   std::array<FrontEndResult, kSlots> results_;
   std::int64_t t_prev_frame_imu_ns_ = 0;
   bool have_prev_frame_ = false;
+  std::atomic<std::int64_t> td_ns_{0};
 };
 
 }  // namespace vio::firmware

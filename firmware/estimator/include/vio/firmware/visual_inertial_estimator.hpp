@@ -112,6 +112,10 @@ class VisualInertialEstimator final : public SampleSink {
   double init_time_s() const noexcept;
   std::uint8_t reset_count() const noexcept { return reset_count_.load(std::memory_order_relaxed); }
   VisualInertialEstimatorCounters counters() const noexcept;
+  // The camera-IMU time offset in use (t_imu = t_cam + td; the online estimate when
+  // SmootherConfig::estimate_time_offset) and its standard deviation (0 when not estimated).
+  double time_offset_s() const noexcept { return static_cast<double>(td_ns_.load(std::memory_order_relaxed)) * 1e-9; }
+  double time_offset_sigma_s() const noexcept { return static_cast<double>(td_sigma_ns_.load(std::memory_order_relaxed)) * 1e-9; }
   // Estimator thread only (tests, diagnostics).
   const core::SlidingWindowSmoother& smoother() const { return smoother_; }
   const core::SmootherUpdate& last_update() const { return last_update_; }
@@ -126,8 +130,10 @@ class VisualInertialEstimator final : public SampleSink {
   void start_moving(const core::ImuMeasurement& m);
   void try_dynamic_start(const core::TrackedFrame& tracked);
   void enter_dead_reckoning();
+  void publish_time_offset();
   void publish_dead_reckoning();
   void use(const FrontEndResult& r) noexcept;
+  void use_tracked(const core::TrackedFrame& tracked) noexcept;
   void publish(const core::NavState& nav, const core::ImuBias& bias, const core::Matrix15d& cov, EstimatorStatus status,
                std::uint32_t tracked, std::uint32_t inliers);
 
@@ -136,7 +142,6 @@ class VisualInertialEstimator final : public SampleSink {
   rt::LatestValue<StateSnapshot>& out_;
   core::StaticInitializer initializer_;
   core::VisualInertialInitializer dynamic_initializer_;
-  std::int64_t td_ns_ = 0;  // camera -> IMU clock (cam0.td_s)
   core::SlidingWindowSmoother smoother_;
   VisualFrontEndStage front_end_;
   bool front_end_threaded_ = false;
@@ -150,8 +155,12 @@ class VisualInertialEstimator final : public SampleSink {
   std::int64_t t_last_imu_ns_ = 0;
   std::int64_t t_first_imu_ns_ = -1;
   int dead_reckoning_publish_phase_ = 0;
+  core::TrackedFrame pending_;  // a frame waiting for the IMU to reach its time
+  std::int64_t pending_t_imu_ns_ = 0;
+  bool has_pending_ = false;
 
   std::atomic<std::int64_t> init_time_ns_{-1};
+  std::atomic<std::int64_t> td_ns_{0}, td_sigma_ns_{0};  // the smoother's, after each frame
   std::atomic<std::uint8_t> reset_count_{0};
   std::atomic<std::uint64_t> frames_seen_{0}, frames_used_{0}, frames_rejected_{0}, keyframes_{0}, resets_{0},
       inertial_only_published_{0}, moving_starts_{0}, dynamic_starts_{0}, dynamic_init_attempts_{0}, frames_frozen_{0},

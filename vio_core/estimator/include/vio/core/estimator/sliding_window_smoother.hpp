@@ -21,6 +21,19 @@
 // first iteration always runs).
 // The newest state's covariance comes from one more Cholesky factorisation at the final estimate:
 // the bottom-right 15x15 block of the factor is all it needs.
+// Online camera-IMU time offset (SmootherConfig::estimate_time_offset): td becomes one more state,
+// the last row of the system after the 15 N frame states. A frame's state keeps the time it was
+// given, t_cam + td_k with the td_k of that moment; with the offset at td the image was taken at
+// t_cam + td, dt = td - td_k after that state, where the body was at R Exp(w dt), p + v dt (w the gyro
+// rate there minus the bias, v the state's velocity; first order, as OpenVINS's MSCKF moves its clone
+// to the image time, Li, Mourikis, IJRR 2014). Every reprojection uses those camera-time poses, so
+// d r / d td = d r / d [dphi, dp] [w; v] for host and target. (Moving the observations along their
+// measured image velocities instead, as VINS-Mono does, was tried first: with 0.5 px noise per frame
+// that velocity is mostly noise, and the shift along it is a random perturbation that pins td
+// wherever it started, -9 ms staying -9 ms for a true -20, with a claimed sigma of 0.06 ms.)
+// The velocity's part through this term is left out of the Jacobian (second order: dt dv). Each
+// landmark's Schur complement carries its coupling to td; the marginalisation prior keeps td as a
+// trailing global parameter; new frames are stamped with the current estimate.
 // Window management after each update (VINS-Mono's two marginalisation strategies): when the window
 // is full and the second-newest frame is not a keyframe, it is dropped (its IMU interval merges into
 // the next one, its observations are discarded); otherwise the oldest frame is marginalised into the
@@ -115,6 +128,10 @@ class SlidingWindowSmoother {
   const ImuSampleBuffer& imu_buffer() const { return imu_; }
   // The IMU noise the factors use (the calibration's, times imu_noise_scale).
   const ImuNoise& effective_noise() const { return noise_; }
+  // The camera-IMU time offset new frames are stamped with (t_imu = t_cam + td): the calibration's,
+  // or the online estimate with its marginal standard deviation (0 when not estimated).
+  double time_offset_s() const { return td_s_; }
+  double time_offset_sigma_s() const { return td_sigma_s_; }
 
  private:
   using Matrix6d = Eigen::Matrix<double, 6, 6>;
@@ -125,6 +142,7 @@ class SlidingWindowSmoother {
     double b_l = 0.0;
     uint32_t frame_mask = 0;
     std::array<Vector6d, kMaxWindowFrames> g;  // H_{pose_f, rho}
+    double g_td = 0.0;                          // H_{td, rho}
   };
   enum class Scope { kAll, kOldestFrame };
 
@@ -161,13 +179,22 @@ class SlidingWindowSmoother {
   int find_landmark(uint64_t id) const;
   BodyPose pose(int k) const;
   const Eigen::Isometry3d& T_i_c(int camera) const { return camera == 0 ? T_i_c0_ : T_i_c1_; }
+  // The body pose of frame k at its image time (the state's pose when td is not estimated), and
+  // d pose / d td there as [w; v] (the rotation part in the body frame).
+  BodyPose camera_time_pose(int k) const;
+  Vector6d camera_time_rate(int k) const;
+  int system_size() const { return kStateDim * frames_ + (estimate_td_ ? 1 : 0); }
 
   SmootherConfig config_;
   ImuNoise noise_;           // scaled by imu_noise_scale
   Eigen::Vector3d g_w_;
   Eigen::Isometry3d T_i_c0_, T_i_c1_;
   bool stereo_ = false;
-  int64_t td_ns_ = 0;        // camera -> IMU clock (t_imu = t_cam + td)
+  bool estimate_td_ = false;
+  double td_s_ = 0.0;        // camera -> IMU clock (t_imu = t_cam + td)
+  double td_sigma_s_ = 0.0;
+  std::array<double, kMaxWindowFrames> frame_td_s_{};  // the td each frame's time was stamped with
+  std::array<Eigen::Vector3d, kMaxWindowFrames> frame_gyro_rps_{};  // raw gyro at each frame's time
   double fx_ = 1.0, fy_ = 1.0;  // cam0 focal lengths: whitening of normalised residuals into pixels
   double huber_k_ = 1.0;     // threshold in units of sigma
 
@@ -190,6 +217,10 @@ class SlidingWindowSmoother {
   // Scattered into H_ once per linearisation instead of per landmark.
   std::vector<Matrix6d> H_pose_, H_pose_direct_;  // with / without the depths' Schur complements
   std::vector<Vector6d> b_pose_, b_pose_direct_;
+  // The time offset's row of the same system (estimate_td_): H_{pose_f, td} per frame, H_{td, td}, b_td.
+  std::array<Vector6d, kMaxWindowFrames> H_pose_td_{}, H_pose_td_direct_{};
+  double H_td_td_ = 0.0, H_td_td_direct_ = 0.0, b_td_ = 0.0, b_td_direct_ = 0.0;
+  double td_backup_s_ = 0.0;
   Eigen::MatrixXd H_fixed_;  // prior and IMU factors
   Eigen::VectorXd b_fixed_;
   std::array<ReprojectionTarget, 2 * kMaxWindowFrames> targets_;

@@ -25,8 +25,11 @@ struct SmootherConfig {
   // preintegration holds one sample for the whole hole (its error grows with the hole's square for
   // position), so such a frame is refused (kImuGap) and the caller re-initialises after the hole.
   double max_imu_gap_s = 0.1;
+  // Online camera-IMU time offset td (t_imu = t_cam + td): one more state shared by the window,
+  // starting from the calibration's td with this standard deviation (sliding_window_smoother.hpp).
+  bool estimate_time_offset = false;
+  double time_offset_sigma_s = 0.02;
   // Not in this build: the smoother refuses true (std::invalid_argument) rather than ignoring it.
-  bool estimate_time_offset = false;  // online camera-IMU time offset td (t_imu = t_cam + td)
   bool estimate_extrinsics = false;   // online refinement of T_i_c
 };
 
