@@ -252,6 +252,23 @@ TEST(FirmwareConfig, ErrorsNameKeyLineAndExpectation) {
   has(error_of(kReplay + "can: {pose_rate_hz: fast}\n"), "'can.pose_rate_hz': expected a number, got 'fast'");
   has(error_of(kReplay + "can: {pose_rate_hz: 0}\n"), "'can.pose_rate_hz': expected a number in (0.0, 10000.0], got 0");
   has(error_of(kReplay + "can: {base_id: 0x7DE}\n"), "'can.base_id': expected a whole number in [0x0, 0x7DD], got 0x7DE");
+  // The non-holonomic factor's axes: unit directions, orthogonal to each other; the lever arm any 3-vector.
+  has(error_of(kReplay + "estimator: {smoother: {non_holonomic: {forward_axis: [1, 1, 0]}}}\n"),
+      "'estimator.smoother.non_holonomic.forward_axis': expected a unit vector (a direction), got norm 1.41421");
+  has(error_of(kReplay + "estimator: {smoother: {non_holonomic: {up_axis: [1, 0, 0]}}}\n"),
+      "'estimator.smoother.non_holonomic.up_axis': expected a direction orthogonal to estimator.smoother.non_holonomic.forward_axis");
+  has(error_of(kReplay + "estimator: {smoother: {non_holonomic: {lever_arm_m: [0, 1]}}}\n"),
+      "'estimator.smoother.non_holonomic.lever_arm_m'");
+  {
+    const FirmwareConfig c = parse_firmware_config(
+        kReplay + "estimator: {smoother: {non_holonomic: {enabled: true, forward_axis: [0, 0, 1], up_axis: [1, 0, 0], "
+                  "lever_arm_m: [-0.2, 0, -0.3], sigma_mps: 0.1}}}\n",
+        "cfg.yaml", {});
+    EXPECT_TRUE(c.smoother.non_holonomic.enabled);
+    EXPECT_EQ(c.smoother.non_holonomic.forward_i, Eigen::Vector3d(0, 0, 1));
+    EXPECT_EQ(c.smoother.non_holonomic.p_i_v_m, Eigen::Vector3d(-0.2, 0, -0.3));
+    EXPECT_DOUBLE_EQ(c.smoother.non_holonomic.sigma_mps, 0.1);
+  }
   has(error_of(kReplay + "can: {interface: abcdefghijklmnop}\n"), "'can.interface': expected at most 15 characters");
   has(error_of(kReplay + "estimator: {frontend: {illumination: {mode: gamma}}}\n"),
       "'estimator.frontend.illumination.mode': expected one of clahe, histogram, none, got 'gamma'");

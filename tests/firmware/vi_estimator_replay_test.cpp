@@ -52,6 +52,66 @@ TEST(VisualInertialEstimatorReplay, CorridorBeatsDeadReckoningAndSaysWhatItIs) {
   fs::remove_all(dir);
 }
 
+// A wheeled robot's non-holonomic constraint (SmootherConfig::non_holonomic): the corridor profile
+// is a unicycle whose IMU sits on the turning axis (body z forward, x up), so its lateral and
+// vertical velocity are zero; the same recording with and without the factor.
+TEST(VisualInertialEstimatorReplay, NonHolonomicConstraintOnAWheeledRobot) {
+  tools::SimulationConfig c = tools::default_simulation_config();
+  c.profile = "corridor";
+  c.duration_s = 30.0;
+  c.seed = 4;
+  const fs::path dir = simulate("vio_fw_vi_nhc", c);
+  const core::ImuNoise noise = noise_of(dir);
+  VisualInertialEstimatorConfig vc = replay_test_config();
+  vc.static_init.window_s = 0.5;
+  rt::LatestValue<StateSnapshot> free_state;
+  VisualInertialEstimator free_vi(vc, noise, cam0_of(dir), free_state);
+  const ReplayResult f = replay(dir, free_vi, free_state, noise);
+  print("without the constraint", f);
+  vc.smoother.non_holonomic.enabled = true;
+  vc.smoother.non_holonomic.forward_i = Eigen::Vector3d::UnitZ();
+  vc.smoother.non_holonomic.up_i = Eigen::Vector3d::UnitX();
+  rt::LatestValue<StateSnapshot> nhc_state;
+  VisualInertialEstimator nhc_vi(vc, noise, cam0_of(dir), nhc_state);
+  const ReplayResult n = replay(dir, nhc_vi, nhc_state, noise);
+  print("non-holonomic", n);
+  // Sideways and vertical speed of the published trajectory (the truth: 0), from its displacement
+  // over 0.1 s (20 poses) in the body frame of the middle pose, while tracking.
+  const auto side_speed_rms = [](const ReplayResult& r) {
+    double sum = 0.0;
+    std::size_t count = 0;
+    for (std::size_t k = 10; k + 10 < r.poses.size(); k += 10) {
+      const PublishedPose& a = r.poses[k - 10];
+      const PublishedPose& m = r.poses[k];
+      const PublishedPose& b = r.poses[k + 10];
+      if (a.status != EstimatorStatus::tracking || b.status != EstimatorStatus::tracking) continue;
+      const double dt = static_cast<double>(b.t_ns - a.t_ns) * 1e-9;
+      const Eigen::Vector3d v_w = (Eigen::Vector3d(b.p_w_m[0], b.p_w_m[1], b.p_w_m[2]) -
+                                   Eigen::Vector3d(a.p_w_m[0], a.p_w_m[1], a.p_w_m[2])) / dt;
+      const Eigen::Quaterniond q(m.q_w_i[3], m.q_w_i[0], m.q_w_i[1], m.q_w_i[2]);
+      const Eigen::Vector3d v_i = q.conjugate() * v_w;
+      sum += v_i.x() * v_i.x() + v_i.y() * v_i.y();  // body x up, y right
+      ++count;
+    }
+    return count > 0 ? std::sqrt(sum / static_cast<double>(count)) : -1.0;
+  };
+  const double side_free = side_speed_rms(f), side_nhc = side_speed_rms(n);
+  std::printf("ATE %.3f m without, %.3f m with; sideways+vertical speed rms %.4f m/s without, %.4f m/s with\n",
+              f.ate_rmse_m, n.ate_rmse_m, side_free, side_nhc);
+  ASSERT_GT(n.matched, 1000U);
+  EXPECT_EQ(n.publisher.epochs, n.pipeline.imu_published);
+  EXPECT_EQ(status_share(n.publisher, EstimatorStatus::lost), 0.0);
+  EXPECT_EQ(nhc_vi.counters().resets, 0U);
+  // Measured here in two runs: ATE 0.140 / 0.133 m without, 0.119 / 0.138 m with, sideways speed
+  // 3.3-3.5 mm/s without, 3.1-3.3 with: no gain beyond the replay's run-to-run spread on this drive
+  // (vision already holds the velocity's direction; what drifts is the scale along the drive, which
+  // only a wheel speed would fix). Asserted: the factor does no harm.
+  EXPECT_GT(side_nhc, 0.0);
+  EXPECT_LT(side_nhc, 1.2 * side_free + 1e-3);
+  EXPECT_LT(n.ate_rmse_m, 1.1 * f.ate_rmse_m + 0.005);
+  fs::remove_all(dir);
+}
+
 // Stereo: the replay camera delivers cam0 + cam1 in one frame (FrameInfo::views = 2), as a stereo
 // module on one V4L2 device does; the baseline fixes the scale that a straight, steady drive leaves
 // weakly observable to a monocular estimator.

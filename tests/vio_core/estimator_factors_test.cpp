@@ -1,5 +1,6 @@
 // Numerical-Jacobian checks of every residual of the smoother, and the marginalisation prior against
 // marginalising a dense Gaussian.
+#include <cmath>
 #include <random>
 
 #include <Eigen/Cholesky>
@@ -9,6 +10,7 @@
 #include "vio/core/estimator/imu_factor.hpp"
 #include "vio/core/estimator/inverse_depth_reprojection.hpp"
 #include "vio/core/estimator/marginalization_prior.hpp"
+#include "vio/core/estimator/non_holonomic_factor.hpp"
 #include "vio/core/estimator/window_state.hpp"
 #include "vio/core/imu/so3.hpp"
 
@@ -218,6 +220,50 @@ TEST(ImuFactor, JacobiansMatchNumericalDifferentiation) {
   }
   // Bias random walk information: 1 / (sigma^2 dt).
   EXPECT_NEAR(lin0.information(kBg, kBg), 1.0 / (1.9e-5 * 1.9e-5 * 0.1), 1e-3 * lin0.information(kBg, kBg));
+}
+
+TEST(NonHolonomicFactor, ResidualAndJacobians) {
+  // The sim's mounting (body x up, y right, z forward), the axle 0.3 m behind and 0.2 m below the IMU.
+  NonHolonomicConfig c;
+  c.enabled = true;
+  c.forward_i = Eigen::Vector3d::UnitZ();
+  c.up_i = Eigen::Vector3d::UnitX();
+  c.p_i_v_m = Eigen::Vector3d(-0.2, 0.0, -0.3);
+  c.sigma_mps = 0.1;
+  ASSERT_STREQ(non_holonomic_config_error(c), "");
+  std::mt19937 rng(13);
+  const WindowState x = random_state(rng, 0);
+  const Eigen::Vector3d gyro(0.1, -0.3, 0.2);
+  NonHolonomicLinearization lin;
+  linearize_non_holonomic_factor(c, x, gyro, lin);
+  const double eps = 1e-6;
+  for (int k = 0; k < kStateDim; ++k) {
+    Vector15d d = Vector15d::Zero();
+    d[k] = eps;
+    WindowState a = x, b = x;
+    state_plus(a, d);
+    state_plus(b, -d);
+    NonHolonomicLinearization la, lb;
+    linearize_non_holonomic_factor(c, a, gyro, la, false);
+    linearize_non_holonomic_factor(c, b, gyro, lb, false);
+    EXPECT_LT(((la.residual - lb.residual) / (2 * eps) - lin.d_state.col(k)).norm(), 1e-6) << "column " << k;
+  }
+  // A body driving forward while turning about the axle: zero residual at the axle, and the IMU's
+  // own sideways speed (0.3 m lever arm x 0.5 rad/s) is what the lever arm removes.
+  WindowState drive;
+  drive.nav.R_w_i = Eigen::Matrix3d::Identity();
+  const Eigen::Vector3d w(0.5, 0.0, 0.0);  // yaw rate about up (body x)
+  drive.nav.v_w = 1.0 * c.forward_i - w.cross(c.p_i_v_m);  // axle velocity 1 m/s forward
+  EXPECT_LT(linearize_non_holonomic_factor(c, drive, w, lin, false), 1e-20);
+  NonHolonomicConfig no_arm = c;
+  no_arm.p_i_v_m.setZero();
+  EXPECT_NEAR(std::sqrt(linearize_non_holonomic_factor(no_arm, drive, w, lin, false)), 0.15 / 0.1, 1e-12);
+  NonHolonomicConfig bad = c;
+  bad.up_i = Eigen::Vector3d(0.0, 0.0, 1.0);
+  EXPECT_STRNE(non_holonomic_config_error(bad), "") << "forward and up parallel";
+  bad = c;
+  bad.sigma_mps = 0.0;
+  EXPECT_STRNE(non_holonomic_config_error(bad), "");
 }
 
 TEST(MarginalizationPrior, SchurComplementEqualsMarginalCovariance) {

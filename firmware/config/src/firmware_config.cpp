@@ -161,6 +161,27 @@ Field number(std::string path, double lo, bool lo_open, double hi, Acc acc) {
   return f;
 }
 
+// A 3-vector [x, y, z]; unit: its norm must be 1 (within 1e-3), for a direction.
+template <class Acc>
+Field vector3(std::string path, bool unit, Acc acc) {
+  Field f;
+  f.type = unit ? "unit 3-vector" : "3-vector";
+  f.read = [path, unit, acc](FirmwareConfig& c, const YamlReader& rd, const YAML::Node& n, const Context&) {
+    const std::vector<double> v = rd.numbers(n, path, 3, "[x, y, z]");
+    const Eigen::Vector3d x(v[0], v[1], v[2]);
+    if (unit && std::abs(x.norm() - 1.0) > 1e-3) {
+      rd.fail(path, n, "expected a unit vector (a direction), got norm " + render_number(x.norm()));
+    }
+    acc(c) = x;
+  };
+  f.print = [acc](const FirmwareConfig& c) {
+    const Eigen::Vector3d x = get(c, acc);
+    return "[" + render_number(x.x()) + ", " + render_number(x.y()) + ", " + render_number(x.z()) + "]";
+  };
+  f.path = std::move(path);
+  return f;
+}
+
 template <class Acc>
 Field text(std::string path, std::size_t max_length, bool may_be_empty, Acc acc) {
   Field f;
@@ -477,6 +498,12 @@ std::vector<Field> make_table() {
   t.push_back(boolean(sm + "estimate_time_offset", [](F& c) -> bool& { return c.smoother.estimate_time_offset; }));
   t.push_back(number(sm + "time_offset_sigma_s", 0.0, true, 1.0, [](F& c) -> double& { return c.smoother.time_offset_sigma_s; }));
   t.push_back(boolean(sm + "estimate_extrinsics", [](F& c) -> bool& { return c.smoother.estimate_extrinsics; }));
+  const std::string nh = sm + "non_holonomic.";
+  t.push_back(boolean(nh + "enabled", [](F& c) -> bool& { return c.smoother.non_holonomic.enabled; }));
+  t.push_back(vector3(nh + "forward_axis", true, [](F& c) -> Eigen::Vector3d& { return c.smoother.non_holonomic.forward_i; }));
+  t.push_back(vector3(nh + "up_axis", true, [](F& c) -> Eigen::Vector3d& { return c.smoother.non_holonomic.up_i; }));
+  t.push_back(vector3(nh + "lever_arm_m", false, [](F& c) -> Eigen::Vector3d& { return c.smoother.non_holonomic.p_i_v_m; }));
+  t.push_back(number(nh + "sigma_mps", 0.0, true, 10.0, [](F& c) -> double& { return c.smoother.non_holonomic.sigma_mps; }));
   // estimator.initialization
   const std::string in = "estimator.initialization.";
   t.push_back(boolean(in + "dynamic", [](F& c) -> bool& { return c.initialization.dynamic; }));
@@ -635,6 +662,11 @@ void check_relations(const FirmwareConfig& c, const YamlReader& rd, const YAML::
   if (c.can.fd && c.can.data_bitrate < c.can.bitrate) {
     fail("can.data_bitrate", "expected a CAN FD data bitrate at least the nominal can.bitrate (" +
                                  std::to_string(c.can.bitrate) + "), got " + std::to_string(c.can.data_bitrate));
+  }
+  if (std::abs(c.smoother.non_holonomic.forward_i.dot(c.smoother.non_holonomic.up_i)) > 1e-3) {
+    fail("estimator.smoother.non_holonomic.up_axis",
+         "expected a direction orthogonal to estimator.smoother.non_holonomic.forward_axis (the vehicle's up and "
+         "forward in the IMU frame)");
   }
   if (c.frontend.klt.window_px % 2 == 0) {
     fail("estimator.frontend.klt.window_px", "expected an odd window side, got " + std::to_string(c.frontend.klt.window_px));

@@ -96,6 +96,7 @@ SlidingWindowSmoother::SlidingWindowSmoother(const SmootherConfig& config, const
   if (!(config.max_imu_gap_s > 0.0)) bad("max_imu_gap_s must be > 0");
   if (config.min_observations < 2) bad("min_observations must be >= 2");
   if (config.estimate_time_offset && !(config.time_offset_sigma_s > 0.0)) bad("time_offset_sigma_s must be > 0");
+  if (const std::string e = non_holonomic_config_error(config.non_holonomic); !e.empty()) bad("non_holonomic: " + e);
   // Accepted by the configuration for forward compatibility; refused rather than ignored.
   if (config.estimate_extrinsics) bad("estimate_extrinsics: online extrinsic refinement is not in this build");
   if (!(noise.gyro_noise_density > 0.0 && noise.accel_noise_density > 0.0 && noise.gyro_random_walk > 0.0 &&
@@ -148,6 +149,7 @@ bool SlidingWindowSmoother::initialize(const WindowState& x0, const Matrix15d& c
   if (!prior_.set_from_covariance(x0, covariance, &td_s_, &td_sigma_s_)) return false;
   states_[0] = x0;
   frame_td_s_[0] = td_s_;
+  store_frame_gyro(0);
   keyframe_[0] = 1;
   frames_ = 1;
   newest_covariance_ = covariance;
@@ -187,6 +189,31 @@ Vector6d SlidingWindowSmoother::camera_time_rate(int k) const {
   return r;
 }
 
+void SlidingWindowSmoother::store_frame_gyro(int k) {
+  // The gyro sample at or before the frame's time: the rate the camera-time pose turns with, and the
+  // rate of the non-holonomic factor's lever arm.
+  if (!estimate_td_ && !config_.non_holonomic.enabled) return;
+  Eigen::Vector3d& g = frame_gyro_rps_[static_cast<std::size_t>(k)];
+  g.setZero();
+  bool first = true;
+  imu_.visit_from(states_[static_cast<std::size_t>(k)].nav.t_ns, [&g, &first](const ImuMeasurement& m) {
+    if (first) g = m.gyro_rps;
+    first = false;
+  });
+}
+
+double SlidingWindowSmoother::non_holonomic_terms(int k, bool jacobians) {
+  if (!config_.non_holonomic.enabled) return 0.0;
+  const double sq = linearize_non_holonomic_factor(config_.non_holonomic, states_[static_cast<std::size_t>(k)],
+                                                   frame_gyro_rps_[static_cast<std::size_t>(k)], nhc_lin_, jacobians);
+  if (jacobians) {
+    const int r = kStateDim * k;
+    H_fixed_.block<kStateDim, kStateDim>(r, r).noalias() += nhc_lin_.d_state.transpose() * nhc_lin_.d_state;
+    b_fixed_.segment<kStateDim>(r).noalias() += nhc_lin_.d_state.transpose() * nhc_lin_.residual;
+  }
+  return 0.5 * sq;
+}
+
 BodyPose SlidingWindowSmoother::camera_time_pose(int k) const {
   if (!estimate_td_) return pose(k);
   const WindowState& x = states_[static_cast<std::size_t>(k)];
@@ -218,14 +245,7 @@ SmootherUpdate SlidingWindowSmoother::add_frame(const TrackedFrame& frame) {
   u.rejection = append_frame(u.t_ns);
   if (u.rejection != FrameRejection::kNone) return u;
   frame_td_s_[static_cast<std::size_t>(frames_ - 1)] = static_cast<double>(td_ns) * 1e-9;
-  if (estimate_td_) {
-    // The gyro sample at or before the frame's time (the rate the camera-time pose turns with).
-    bool first = true;
-    imu_.visit_from(u.t_ns, [this, &first](const ImuMeasurement& m) {
-      if (first) frame_gyro_rps_[static_cast<std::size_t>(frames_ - 1)] = m.gyro_rps;
-      first = false;
-    });
-  }
+  store_frame_gyro(frames_ - 1);
   associate(frame, u);
   u.keyframe = decide_keyframe(frame);
   keyframe_[static_cast<std::size_t>(frames_ - 1)] = u.keyframe ? 1 : 0;
@@ -506,6 +526,8 @@ double SlidingWindowSmoother::linearize(Scope scope) {
     b_fixed_.segment<kStateDim>(i0).noalias() += Jti_O * imu_lin_.residual;
     b_fixed_.segment<kStateDim>(j0).noalias() += Jtj_O * imu_lin_.residual;
   }
+  const int last_nhc = scope == Scope::kOldestFrame ? 0 : frames_ - 1;
+  for (int k = 0; k <= last_nhc; ++k) cost += non_holonomic_terms(k, true);
   linearized_count_ = 0;
   for (int l = 0; l < landmark_count_; ++l) {
     const Landmark& lm = landmarks_[static_cast<std::size_t>(l)];
@@ -607,6 +629,7 @@ double SlidingWindowSmoother::evaluate_cost() {
                                        states_[static_cast<std::size_t>(k - 1)], states_[static_cast<std::size_t>(k)], imu_lin_,
                                        false);
   }
+  for (int k = 0; k < frames_; ++k) cost += non_holonomic_terms(k, false);
   for (int l = 0; l < landmark_count_; ++l) {
     if (landmarks_[static_cast<std::size_t>(l)].active) cost += landmark_terms(l, false);
   }

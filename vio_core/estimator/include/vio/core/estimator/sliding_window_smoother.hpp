@@ -8,6 +8,7 @@
 //   E = sum_k 1/2 |r_imu(x_k-1, x_k)|^2_Omega                     (imu_factor.hpp)
 //     + sum_l sum_obs 1/2 huber(|r_reproj(x_host, x_obs, rho_l)|^2 / sigma^2)   (inverse_depth_reprojection.hpp)
 //     + E_prior(x)                                                 (marginalization_prior.hpp)
+//     + sum_k 1/2 |r_nhc(x_k)|^2   (optional: a wheeled robot's axle, non_holonomic_factor.hpp)
 // Each iteration eliminates the inverse depths by the Schur complement (one scalar per landmark, so
 // the reduced camera system over the 15 N frame states is dense and small: 165 x 165 for N = 11),
 // solves it by Cholesky and back-substitutes the depths.
@@ -57,6 +58,7 @@
 #include "vio/core/estimator/inverse_depth_reprojection.hpp"
 #include "vio/core/estimator/landmark.hpp"
 #include "vio/core/estimator/marginalization_prior.hpp"
+#include "vio/core/estimator/non_holonomic_factor.hpp"
 #include "vio/core/estimator/smoother_config.hpp"
 #include "vio/core/estimator/window_state.hpp"
 #include "vio/core/frontend/tracked_frame.hpp"
@@ -184,6 +186,9 @@ class SlidingWindowSmoother {
   BodyPose camera_time_pose(int k) const;
   Vector6d camera_time_rate(int k) const;
   int system_size() const { return kStateDim * frames_ + (estimate_td_ ? 1 : 0); }
+  // The non-holonomic factor of frame k: its cost, and its terms in H_fixed_/b_fixed_ when asked.
+  double non_holonomic_terms(int k, bool jacobians);
+  void store_frame_gyro(int k);
 
   SmootherConfig config_;
   ImuNoise noise_;           // scaled by imu_noise_scale
@@ -228,6 +233,7 @@ class SlidingWindowSmoother {
   int linearized_count_ = 0;
   bool linearization_current_ = false;  // the stored linearisation is at the current estimate
   ImuFactorLinearization imu_lin_;
+  NonHolonomicLinearization nhc_lin_;
   Matrix15d newest_covariance_ = Matrix15d::Identity();
   std::chrono::steady_clock::time_point deadline_;
 };

@@ -1,6 +1,8 @@
 #pragma once
 // Tuning of the fixed-lag visual-inertial smoother. Defaults are for a 20 Hz camera and a 200 Hz
 // MEMS IMU (EuRoC-like); the window and iteration bounds are those VINS-Mono and Basalt ship with.
+#include "vio/core/estimator/non_holonomic_config.hpp"
+
 namespace vio::core {
 
 struct SmootherConfig {
@@ -29,6 +31,8 @@ struct SmootherConfig {
   // starting from the calibration's td with this standard deviation (sliding_window_smoother.hpp).
   bool estimate_time_offset = false;
   double time_offset_sigma_s = 0.02;
+  // Wheeled robots: the lateral and vertical velocity of the axle are about zero (non_holonomic_factor.hpp).
+  NonHolonomicConfig non_holonomic;
   // Not in this build: the smoother refuses true (std::invalid_argument) rather than ignoring it.
   bool estimate_extrinsics = false;   // online refinement of T_i_c
 };
