@@ -15,6 +15,11 @@ namespace {
 // Poll period of the waits that have no deadline of their own (a buffer to free up, the loader to
 // catch up, the IMU watermark). A frame period is 25-50 ms, so 100 us costs nothing in latency.
 constexpr int64_t kPollNs = 100'000;
+// acquire() in max mode: a wait for the loader or the IMU watermark. The consumer normally has frames
+// queued (up to buffer_count), and when it has none a frame reaches it at most 0.5 ms late against
+// 10+ ms of front-end work per 752x480 frame; 100 us cost the reader 0.22 s of CPU per 20 s of data
+// at --speed max (tools/latency-bench.sh).
+constexpr int64_t kMaxSpeedAcquirePollNs = 500'000;
 }  // namespace
 
 ReplayCamera::ReplayCamera(std::shared_ptr<const EurocDataset> dataset, ReplayClock& clock,
@@ -179,7 +184,7 @@ hal::IoStatus ReplayCamera::acquire(hal::Frame& out, int64_t timeout_ns) {
   const int64_t deadline = rt::monotonic_now_ns() + std::max<int64_t>(timeout_ns, 0);
   for (;;) {
     const int64_t now = rt::monotonic_now_ns();
-    int64_t wake = now + kPollNs;
+    int64_t wake = now + (clock_.max_speed() ? kMaxSpeedAcquirePollNs : kPollNs);
     if (const Ready* r = ready_->front()) {
       const int64_t t_ns = frames[r->frame].t_ns;
       bool due = false;

@@ -9,9 +9,11 @@
 namespace vio::drivers {
 
 namespace {
-// Max-mode poll period while waiting for the cameras: short against a 5 ms IMU period, long enough
-// not to burn a core.
-constexpr int64_t kPollNs = 50'000;
+// Max-mode poll period while waiting for the cameras. The wait ends when a camera hands out a frame,
+// which moves the limit by a frame period (50 ms at 20 Hz) while the IMU already leads the next frame
+// by max_imu_lead_ns (100 ms in vio-firmware), so nothing downstream waits on this period. 50 us cost
+// the IMU reader 0.33 s of CPU per 20 s of data at --speed max (tools/latency-bench.sh).
+constexpr int64_t kPollNs = 500'000;
 // Max mode: how long the camera's next frame may stand still before the IMU breaks the wait (far
 // longer than a consumer takes to release a frame, short against a replay).
 constexpr int64_t kStallBreakNs = 50'000'000;

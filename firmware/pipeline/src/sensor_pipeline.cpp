@@ -18,7 +18,11 @@ constexpr std::size_t kFrameRingSize = 32;
 constexpr std::int64_t kReadTimeoutNs = 20 * rt::kNsPerMs;
 constexpr std::int64_t kFullRingBackoffNs = 50 * rt::kNsPerUs;
 constexpr std::int64_t kIdleBackoffNs = 200 * rt::kNsPerUs;
-constexpr std::int64_t kPublisherIdleNs = 50 * rt::kNsPerUs;
+// Lossless mode (a replay at maximum speed) has no latency to keep, only throughput: the publisher's
+// wait for the estimator polls every 1 ms. At 50 us it cost the publisher 0.4 s of CPU per 20 s of
+// data (tools/latency-bench.sh), taken from the front end on a 2-core machine; the publish ring
+// holds 20 s, so a 1 ms period never holds the IMU reader back.
+constexpr std::int64_t kLosslessPublisherWaitNs = 1 * rt::kNsPerMs;
 constexpr std::int64_t kBarrierPollNs = 100 * rt::kNsPerUs;
 // A driver error (the driver counts it and recovers): do not spin on it.
 constexpr std::int64_t kDriverErrorBackoffNs = 1 * rt::kNsPerMs;
@@ -124,8 +128,16 @@ bool SensorPipeline::wait_for_go(rt::StopToken stop) noexcept {
   return !stop.stop_requested();
 }
 
+// Lock-free: an increment and, when the publisher sleeps in wait(), one futex wake (libstdc++ skips
+// the system call when nobody waits).
+void SensorPipeline::wake_publisher() noexcept {
+  publish_seq_.fetch_add(1, std::memory_order_release);
+  publish_seq_.notify_one();
+}
+
 void SensorPipeline::stop() {
   for (auto& t : threads_) t.request_stop();
+  wake_publisher();  // a publisher waiting for a sample sees the stop
   for (auto& t : threads_) {
     if (t.joinable()) t.join();
   }
@@ -171,11 +183,16 @@ void SensorPipeline::publisher_main(rt::StopToken stop) {
   while (!stop.stop_requested()) {
     loops_[3].fetch_add(1, std::memory_order_relaxed);
     const bool imu_done = imu_done_.load(std::memory_order_acquire);
+    // Read before looking at the ring: a push after this read changes it, so the wait below cannot
+    // miss a sample.
+    const std::uint32_t seen = publish_seq_.load(std::memory_order_acquire);
     QueuedImu* q = rings_->publish.front();
     if (q == nullptr) {
       if (imu_done) break;
-      // Short idle wait: the IMU-to-CAN latency of the next sample includes it.
-      rt::sleep_for_ns(kPublisherIdleNs);
+      // Woken by the IMU thread's push (or the end, or stop()). Polling every 50 us instead cost this
+      // SCHED_FIFO thread a quarter of a core at 1x (14-16 s CPU per 60 s replay, tools/latency-bench.sh),
+      // taken from everything below it; the wake-up itself is a futex, no lock.
+      publish_seq_.wait(seen, std::memory_order_acquire);
       continue;
     }
     // A replay at maximum speed has no clock to keep the publisher behind the estimator, and an
@@ -185,7 +202,7 @@ void SensorPipeline::publisher_main(rt::StopToken stop) {
     // lag is the estimator's processing time.
     if (config_.lossless && estimator_imu_t_ns_.load(std::memory_order_acquire) <= q->sample.t_ns &&
         !estimator_drained_.load(std::memory_order_acquire)) {
-      rt::sleep_for_ns(kPublisherIdleNs);
+      rt::sleep_for_ns(kLosslessPublisherWaitNs);
       continue;
     }
     publisher_->on_imu(q->sample, q->read_mono_ns);
@@ -208,6 +225,9 @@ void SensorPipeline::imu_main(rt::StopToken stop) {
     if (s == hal::IoStatus::end_of_stream) break;
     if (s != hal::IoStatus::ok) {
       if (s != hal::IoStatus::timeout) rt::sleep_for_ns(kDriverErrorBackoffNs);
+      // The publisher's loop keeps turning while the IMU is silent (at the read timeout's pace), so
+      // the health check sees it alive and judges the IMU by its own thread.
+      wake_publisher();
       continue;  // an error the driver counts and recovers from
     }
     const std::int64_t read_mono_ns = rt::monotonic_now_ns();
@@ -215,12 +235,16 @@ void SensorPipeline::imu_main(rt::StopToken stop) {
     for (std::size_t k = 0; k < n; ++k) {
       if (config_.tap != nullptr) config_.tap->on_imu_read(batch[k]);
       // The publisher first: it is the latency-critical consumer.
-      if (publisher_ != nullptr) push_or_count(rings_->publish, QueuedImu{batch[k], read_mono_ns}, imu_publish_dropped_, stop);
+      if (publisher_ != nullptr) {
+        push_or_count(rings_->publish, QueuedImu{batch[k], read_mono_ns}, imu_publish_dropped_, stop);
+        wake_publisher();
+      }
       push_or_count(rings_->imu, batch[k], imu_ring_dropped_, stop);
       if (config_.frame_stage != nullptr) push_or_count(rings_->stage_imu, batch[k], imu_ring_dropped_, stop);
     }
   }
   imu_done_.store(true, std::memory_order_release);
+  wake_publisher();
   exited_[1].store(true, std::memory_order_release);
   cpu_ns_[1].store(rt::thread_cpu_time_ns(), std::memory_order_relaxed);
 }

@@ -123,6 +123,7 @@ class SensorPipeline {
   void publisher_main(rt::StopToken stop);
   void frontend_main(rt::StopToken stop);
   bool wait_for_go(rt::StopToken stop) noexcept;
+  void wake_publisher() noexcept;
   bool thread_runs(std::size_t kind) const noexcept;  // kind: index of cpu_ns_ and friends
   const std::string& thread_name(std::size_t kind) const noexcept;
   template <class Ring, class T>
@@ -146,6 +147,9 @@ class SensorPipeline {
   std::atomic<std::uint64_t> imu_in_{0}, imu_ring_dropped_{0}, frames_in_{0}, frames_ring_dropped_{0};
   std::atomic<std::uint64_t> frames_processed_{0}, imu_processed_{0}, out_of_order_{0};
   std::atomic<std::uint64_t> imu_published_{0}, imu_publish_dropped_{0};
+  // Bumped by the IMU thread after each push to the publisher's ring (and at its end, and by stop());
+  // the idle publisher waits on it (std::atomic::wait: a futex on Linux).
+  std::atomic<std::uint32_t> publish_seq_{0};
   // Per thread: estimator, imu, camera, publisher, frontend.
   static constexpr std::size_t kThreadKinds = 5;
   std::atomic<std::int64_t> cpu_ns_[kThreadKinds]{};
