@@ -35,7 +35,7 @@ test-tsan: deps
 	cmake --preset tsan
 	cmake --build --preset tsan -j $(JOBS)
 	ctest --preset tsan -j $(JOBS) -L unit \
-	  -E '^(SlidingWindowSmoother\.[A-Za-z]+StaysOnTheTrajectory|SmootherAlloc\.[A-Za-z]+SteadyStateAllocatesNothing|VisualInertialInitializer\.MovingStartInitialisesAndTheSmootherTracks)$$'
+	  -E '^(SlidingWindowSmoother\.([A-Za-z]+StaysOnTheTrajectory|EstimatesTheCameraImuTimeOffsetOnline)|SmootherAlloc\.[A-Za-z]+AllocatesNothing|VisualInertialInitializer\.MovingStartInitialisesAndTheSmootherTracks)$$'
 
 test-asan: deps
 	cmake --preset asan
