@@ -175,7 +175,10 @@ int run(const vio::firmware::CliOptions& opt) {
     s.time_offset_ms = 1e3 * estimator.time_offset_s();
     if (cfg.smoother.estimate_time_offset) s.time_offset_sigma_ms = 1e3 * estimator.time_offset_sigma_s();
     s.lossless = sources.lossless();
-    s.estimator_resets = estimator.counters().resets;
+    const firmware::VisualInertialEstimatorCounters counters = estimator.counters();
+    s.estimator_resets = counters.resets;
+    s.reprojection_rms_px_mean = counters.reprojection_rms_px_mean;
+    s.reprojection_rms_px_recent = counters.reprojection_rms_px_recent;
     s.data_span_s = sources.data_span_s(s.pipeline, s.wall_s);
     if (recorder) s.recording = recorder->stats();
     firmware::fill_process_figures(s);

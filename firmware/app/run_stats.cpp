@@ -86,6 +86,8 @@ std::string to_json(const RunStats& s) {
     << (s.init_time_s < 0 ? "none" : s.dynamic_start ? "dynamic" : s.moving_start ? "moving" : "static") << "\",\n";
   o << "  \"time_offset_ms\": " << num(s.time_offset_ms) << ",\n";
   o << "  \"time_offset_sigma_ms\": " << (s.time_offset_sigma_ms >= 0 ? num(s.time_offset_sigma_ms) : "null") << ",\n";
+  o << "  \"reprojection_rms_px\": {\"mean\": " << num(s.reprojection_rms_px_mean)
+    << ", \"recent\": " << num(s.reprojection_rms_px_recent) << "},\n";
   o << "  \"reset_count\": " << s.estimator_resets << ",\n";
   const char* status_names[4] = {"initialising", "tracking", "inertial_only", "lost"};
   o << "  \"status_share\": {";

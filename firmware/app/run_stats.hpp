@@ -28,6 +28,9 @@ struct RunStats {
   // estimate with its standard deviation when estimated (time_offset_sigma_ms < 0: not estimated).
   double time_offset_ms = 0.0;
   double time_offset_sigma_ms = -1.0;
+  // RMS reprojection error after each solve, px: mean over the used frames, and the last ~5 s.
+  double reprojection_rms_px_mean = 0.0;
+  double reprojection_rms_px_recent = 0.0;
   // A replay at maximum speed: every hand-off waits for the stage after it, so the IMU -> CAN
   // figures include that queueing and say nothing about real-time latency.
   bool lossless = false;

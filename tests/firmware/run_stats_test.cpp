@@ -17,7 +17,7 @@ TEST(RunStats, JsonHasEveryKeyScriptsRelyOn) {
   for (const char* key : {"frames_in", "frames_processed", "frames_dropped", "imu_in", "imu_dropped", "poses_out",
                           "pose_rate_hz", "can_frames_out", "can_frames_failed", "latency_imu_to_can_us",
                           "frame_processing_ms", "frame_cpu_ms", "cpu_s", "wall_s", "peak_rss_mb", "init_time_s", "reset_count",
-                          "status_share", "init_mode"}) {
+                          "status_share", "init_mode", "time_offset_ms", "time_offset_sigma_ms", "reprojection_rms_px"}) {
     EXPECT_NE(json.find(std::string("\"") + key + "\":"), std::string::npos) << key << " missing in\n" << json;
   }
   EXPECT_NE(json.find("\"init_mode\": \"static\""), std::string::npos) << json;
@@ -35,6 +35,18 @@ TEST(RunStats, InitModeSaysHowTheEstimatorStarted) {
   s.dynamic_start = true;
   EXPECT_NE(to_json(s).find("\"init_mode\": \"dynamic\""), std::string::npos);
   EXPECT_NE(to_summary(s).find("(dynamic start: structure from motion + alignment)"), std::string::npos) << to_summary(s);
+}
+
+TEST(RunStats, TimeOffsetSaysWhetherItWasEstimated) {
+  RunStats s;
+  s.time_offset_ms = 2.5;
+  EXPECT_NE(to_json(s).find("\"time_offset_sigma_ms\": null"), std::string::npos) << to_json(s);
+  EXPECT_NE(to_summary(s).find("td:     2.5 ms camera -> IMU (calibration)"), std::string::npos) << to_summary(s);
+  s.time_offset_ms = -16.9;
+  s.time_offset_sigma_ms = 2.2;
+  EXPECT_NE(to_json(s).find("\"time_offset_ms\": -16.9"), std::string::npos) << to_json(s);
+  EXPECT_NE(to_json(s).find("\"time_offset_sigma_ms\": 2.2"), std::string::npos) << to_json(s);
+  EXPECT_NE(to_summary(s).find("(online estimate, sigma 2.2 ms)"), std::string::npos) << to_summary(s);
 }
 
 TEST(RunStats, LosslessReplayDoesNotCallQueueingLatency) {

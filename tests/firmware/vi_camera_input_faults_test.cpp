@@ -136,6 +136,15 @@ TEST(VisualInertialCameraInputFaults, WrongExtrinsicDegradesButDoesNotDiverge) {
   const CameraCase inverted =
       replay_case(dir, "T_i_c inverted", [](core::CameraCalibration& cam) { cam.T_i_c = cam.T_i_c.inverse(); });
   fs::remove_all(dir);
+  // Nor does the reprojection error tell them apart here (measured: mean 1.48 px right, 1.52 rotated,
+  // 1.49 inverted; the tracker's noise dominates it): no residual-based alarm can flag this case, so
+  // none is claimed. The statistic itself must be there and sane.
+  for (const CameraCase* c : {&right, &rotated, &inverted}) {
+    std::printf("reprojection rms: mean %.3f px, recent %.3f px\n", c->counters.reprojection_rms_px_mean,
+                c->counters.reprojection_rms_px_recent);
+  }
+  EXPECT_GT(right.counters.reprojection_rms_px_mean, 0.1);
+  EXPECT_LT(right.counters.reprojection_rms_px_mean, 3.0);
   expect_common(right, 0.1);
   expect_common(rotated, 0.3);
   expect_common(inverted, 0.3);

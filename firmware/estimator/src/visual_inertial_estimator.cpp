@@ -1,5 +1,6 @@
 #include "vio/firmware/visual_inertial_estimator.hpp"
 
+#include <algorithm>
 #include <cmath>
 
 #include <Eigen/Geometry>
@@ -27,6 +28,8 @@ core::ImuMeasurement to_measurement(const hal::ImuSample& s) {
   return m;
 }
 
+// The recent reprojection level: an exponential average over about 100 frames (5 s at 20 Hz).
+constexpr double kReprojectionAverageAlpha = 0.01;
 // Publish every this many IMU samples while dead-reckoning (the publisher propagates in between).
 constexpr int kDeadReckoningPublishEvery = 4;
 
@@ -260,8 +263,14 @@ void VisualInertialEstimator::use_tracked(const core::TrackedFrame& tracked) noe
     frames_rejected_.fetch_add(1, std::memory_order_relaxed);
     return;
   }
-  frames_used_.fetch_add(1, std::memory_order_relaxed);
+  const std::uint64_t used = frames_used_.fetch_add(1, std::memory_order_relaxed) + 1;
   if (u.keyframe) keyframes_.fetch_add(1, std::memory_order_relaxed);
+  // Only this thread writes them: load + store, no read-modify-write needed.
+  reprojection_rms_sum_px_.store(reprojection_rms_sum_px_.load(std::memory_order_relaxed) + u.reprojection_rms_px,
+                                 std::memory_order_relaxed);
+  const double recent = reprojection_rms_recent_px_.load(std::memory_order_relaxed);
+  const double alpha = std::max(1.0 / static_cast<double>(used), kReprojectionAverageAlpha);
+  reprojection_rms_recent_px_.store(recent + alpha * (u.reprojection_rms_px - recent), std::memory_order_relaxed);
   if (config_.smoother.estimate_time_offset) publish_time_offset();
   const core::WindowState& x = smoother_.newest();
   if (diverged(x)) {
@@ -298,6 +307,9 @@ VisualInertialEstimatorCounters VisualInertialEstimator::counters() const noexce
   c.inertial_only_published = inertial_only_published_.load(std::memory_order_relaxed);
   c.imu_saturated = imu_saturated_.load(std::memory_order_relaxed);
   c.imu_breaks = imu_breaks_.load(std::memory_order_relaxed);
+  c.reprojection_rms_px_mean =
+      c.frames_used > 0 ? reprojection_rms_sum_px_.load(std::memory_order_relaxed) / static_cast<double>(c.frames_used) : 0.0;
+  c.reprojection_rms_px_recent = reprojection_rms_recent_px_.load(std::memory_order_relaxed);
   return c;
 }
 

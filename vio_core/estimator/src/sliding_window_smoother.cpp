@@ -714,6 +714,8 @@ void SlidingWindowSmoother::optimize(SmootherUpdate& u) {
 void SlidingWindowSmoother::remove_outliers(SmootherUpdate& u) {
   prepare_targets();
   const double max_sq = (kOutlierFactor * huber_k_) * (kOutlierFactor * huber_k_);
+  double sum_sq = 0.0;
+  int count = 0;
   for (int li = 0; li < landmark_count_; ++li) {
     Landmark& l = landmarks_[static_cast<std::size_t>(li)];
     if (!l.active) continue;
@@ -731,7 +733,12 @@ void SlidingWindowSmoother::remove_outliers(SmootherUpdate& u) {
       if (!(ob.frame == l.host && ob.camera == 0)) {
         Eigen::Vector2d r;
         keep = inverse_depth_reprojection(host, target(ob.frame, ob.camera), ob.xy, r);
-        keep = keep && (r.x() * fx_) * (r.x() * fx_) + (r.y() * fy_) * (r.y() * fy_) <= max_sq;
+        const double sq = (r.x() * fx_) * (r.x() * fx_) + (r.y() * fy_) * (r.y() * fy_);
+        keep = keep && sq <= max_sq;
+        if (keep) {
+          sum_sq += sq;
+          ++count;
+        }
       }
       if (keep) {
         l.observations[static_cast<std::size_t>(kept++)] = ob;
@@ -746,6 +753,8 @@ void SlidingWindowSmoother::remove_outliers(SmootherUpdate& u) {
       linearization_current_ = false;
     }
   }
+  u.reprojection_observations = count;
+  u.reprojection_rms_px = count > 0 ? std::sqrt(sum_sq / count) * config_.reprojection_sigma_px : 0.0;
 }
 
 void SlidingWindowSmoother::update_newest_covariance() {

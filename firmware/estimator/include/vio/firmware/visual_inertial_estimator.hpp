@@ -83,6 +83,10 @@ struct VisualInertialEstimatorCounters {
   std::uint64_t inertial_only_published = 0;
   std::uint64_t imu_saturated = 0;        // samples left out at full scale
   std::uint64_t imu_breaks = 0;           // restarts after a hole in the IMU record
+  // Reprojection error after each solve (SmootherUpdate::reprojection_rms_px): its mean over the used
+  // frames and its recent level (an exponential average over about 5 s of frames).
+  double reprojection_rms_px_mean = 0.0;
+  double reprojection_rms_px_recent = 0.0;
 };
 
 class VisualInertialEstimator final : public SampleSink {
@@ -165,6 +169,7 @@ class VisualInertialEstimator final : public SampleSink {
   std::atomic<std::uint64_t> frames_seen_{0}, frames_used_{0}, frames_rejected_{0}, keyframes_{0}, resets_{0},
       inertial_only_published_{0}, moving_starts_{0}, dynamic_starts_{0}, dynamic_init_attempts_{0}, frames_frozen_{0},
       imu_saturated_{0}, imu_breaks_{0};
+  std::atomic<double> reprojection_rms_sum_px_{0.0}, reprojection_rms_recent_px_{0.0};
 };
 
 }  // namespace vio::firmware

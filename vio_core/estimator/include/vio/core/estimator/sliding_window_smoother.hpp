@@ -88,6 +88,10 @@ struct SmootherUpdate {
   int new_landmarks = 0;             // tracks started in this frame
   int activated_landmarks = 0;       // triangulated and added to the optimisation in this update
   int outlier_observations = 0;      // observations removed after the solve
+  // RMS reprojection error (pixels) of the observations kept after the solve, and how many: the
+  // calibration's health check (a wrong T_i_c or intrinsics leaves it well above the noise).
+  double reprojection_rms_px = 0.0;
+  int reprojection_observations = 0;
   bool marginalized_oldest = false;
   bool dropped_frame = false;
   bool rebuilt_preintegration = false;  // an interval was preintegrated again (bias moved)
