@@ -17,15 +17,27 @@ namespace vio::firmware {
 namespace {
 using namespace test;
 
-TEST(VisualInertialEstimatorReplay, CorridorBeatsDeadReckoningAndSaysWhatItIs) {
+// The corridor profile (a wheeled robot) for duration_s, and the estimator for it: the profile rests
+// ~0.9 s once the simulator's guard time is cut off, so the static start gets a 0.5 s window.
+tools::SimulationConfig corridor(double duration_s, unsigned seed, bool stereo = false) {
   tools::SimulationConfig c = tools::default_simulation_config();
   c.profile = "corridor";
-  c.duration_s = 15.0;
-  c.seed = 3;
-  const fs::path dir = simulate("vio_fw_vi_corridor", c);
-  const core::ImuNoise noise = noise_of(dir);
+  c.duration_s = duration_s;
+  c.seed = seed;
+  c.stereo = stereo;
+  return c;
+}
+
+VisualInertialEstimatorConfig corridor_vi_config() {
   VisualInertialEstimatorConfig vc = replay_test_config();
-  vc.static_init.window_s = 0.5;  // the profile rests ~0.9 s once the simulator's guard time is cut off
+  vc.static_init.window_s = 0.5;
+  return vc;
+}
+
+TEST(VisualInertialEstimatorReplay, CorridorBeatsDeadReckoningAndSaysWhatItIs) {
+  const fs::path dir = simulate("vio_fw_vi_corridor", corridor(15.0, 3));
+  const core::ImuNoise noise = noise_of(dir);
+  const VisualInertialEstimatorConfig vc = corridor_vi_config();
   rt::LatestValue<StateSnapshot> vi_state;
   VisualInertialEstimator vi(vc, noise, cam0_of(dir), vi_state);
   const ReplayResult v = replay(dir, vi, vi_state, noise);
@@ -56,14 +68,9 @@ TEST(VisualInertialEstimatorReplay, CorridorBeatsDeadReckoningAndSaysWhatItIs) {
 // is a unicycle whose IMU sits on the turning axis (body z forward, x up), so its lateral and
 // vertical velocity are zero; the same recording with and without the factor.
 TEST(VisualInertialEstimatorReplay, NonHolonomicConstraintOnAWheeledRobot) {
-  tools::SimulationConfig c = tools::default_simulation_config();
-  c.profile = "corridor";
-  c.duration_s = 30.0;
-  c.seed = 4;
-  const fs::path dir = simulate("vio_fw_vi_nhc", c);
+  const fs::path dir = simulate("vio_fw_vi_nhc", corridor(30.0, 4));
   const core::ImuNoise noise = noise_of(dir);
-  VisualInertialEstimatorConfig vc = replay_test_config();
-  vc.static_init.window_s = 0.5;
+  VisualInertialEstimatorConfig vc = corridor_vi_config();
   rt::LatestValue<StateSnapshot> free_state;
   VisualInertialEstimator free_vi(vc, noise, cam0_of(dir), free_state);
   const ReplayResult f = replay(dir, free_vi, free_state, noise);
@@ -116,15 +123,9 @@ TEST(VisualInertialEstimatorReplay, NonHolonomicConstraintOnAWheeledRobot) {
 // module on one V4L2 device does; the baseline fixes the scale that a straight, steady drive leaves
 // weakly observable to a monocular estimator.
 TEST(VisualInertialEstimatorReplay, StereoCorridor) {
-  tools::SimulationConfig c = tools::default_simulation_config();
-  c.profile = "corridor";
-  c.duration_s = 15.0;
-  c.seed = 1;
-  c.stereo = true;
-  const fs::path dir = simulate("vio_fw_vi_stereo_corridor", c);
+  const fs::path dir = simulate("vio_fw_vi_stereo_corridor", corridor(15.0, 1, true));
   const core::ImuNoise noise = noise_of(dir);
-  VisualInertialEstimatorConfig vc = replay_test_config();
-  vc.static_init.window_s = 0.5;
+  const VisualInertialEstimatorConfig vc = corridor_vi_config();
   const core::CameraCalibration cam1 = cam1_of(dir);
   rt::LatestValue<StateSnapshot> s_state;
   VisualInertialEstimator stereo(vc, noise, cam0_of(dir), s_state, &cam1);

@@ -266,19 +266,26 @@ TEST(NonHolonomicFactor, ResidualAndJacobians) {
   EXPECT_STRNE(non_holonomic_config_error(bad), "");
 }
 
-TEST(MarginalizationPrior, SchurComplementEqualsMarginalCovariance) {
-  // Information of a random Gaussian over 3 states; marginalising the middle one must leave the
-  // inverse of the covariance's outer blocks.
-  std::mt19937 rng(4);
+// A random Gaussian in information form: H = M M^T + I (positive definite), b ~ N(0, 1).
+void random_information(std::mt19937& rng, int D, Eigen::MatrixXd& H, Eigen::VectorXd& b) {
   std::normal_distribution<double> n(0.0, 1.0);
-  const int D = 3 * kStateDim;
   Eigen::MatrixXd M(D, D);
   for (int i = 0; i < D; ++i) {
     for (int j = 0; j < D; ++j) M(i, j) = n(rng);
   }
-  const Eigen::MatrixXd H = M * M.transpose() + Eigen::MatrixXd::Identity(D, D);
-  Eigen::VectorXd b(D);
+  H = M * M.transpose() + Eigen::MatrixXd::Identity(D, D);
+  b.resize(D);
   for (int i = 0; i < D; ++i) b[i] = n(rng);
+}
+
+TEST(MarginalizationPrior, SchurComplementEqualsMarginalCovariance) {
+  // Information of a random Gaussian over 3 states; marginalising the middle one must leave the
+  // inverse of the covariance's outer blocks.
+  std::mt19937 rng(4);
+  const int D = 3 * kStateDim;
+  Eigen::MatrixXd H;
+  Eigen::VectorXd b;
+  random_information(rng, D, H, b);
   std::vector<WindowState> x0{random_state(rng, 0), random_state(rng, 1), random_state(rng, 2)};
   MarginalizationPrior prior(4);
   prior.set(3, H, b, x0.data());
@@ -310,15 +317,10 @@ TEST(MarginalizationPrior, AGlobalParameterSurvivesMarginalisationAndLandsAtItsS
   // that holds one more frame than the prior, the global's rows and columns land at the index given
   // and nothing lands in the extra frame's block.
   std::mt19937 rng(6);
-  std::normal_distribution<double> n(0.0, 1.0);
   const int D = 3 * kStateDim + 1;
-  Eigen::MatrixXd M(D, D);
-  for (int i = 0; i < D; ++i) {
-    for (int j = 0; j < D; ++j) M(i, j) = n(rng);
-  }
-  const Eigen::MatrixXd H = M * M.transpose() + Eigen::MatrixXd::Identity(D, D);
-  Eigen::VectorXd b(D);
-  for (int i = 0; i < D; ++i) b[i] = n(rng);
+  Eigen::MatrixXd H;
+  Eigen::VectorXd b;
+  random_information(rng, D, H, b);
   std::vector<WindowState> x0{random_state(rng, 0), random_state(rng, 1), random_state(rng, 2)};
   const double td0 = 0.004;
   MarginalizationPrior prior(4, 1);
