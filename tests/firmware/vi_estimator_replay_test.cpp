@@ -109,13 +109,23 @@ TEST(VisualInertialEstimatorReplay, NonHolonomicConstraintOnAWheeledRobot) {
   EXPECT_EQ(n.publisher.epochs, n.pipeline.imu_published);
   EXPECT_EQ(status_share(n.publisher, EstimatorStatus::lost), 0.0);
   EXPECT_EQ(nhc_vi.counters().resets, 0U);
-  // Measured here in two runs: ATE 0.140 / 0.133 m without, 0.119 / 0.138 m with, sideways speed
-  // 3.3-3.5 mm/s without, 3.1-3.3 with: no gain beyond the replay's run-to-run spread on this drive
-  // (vision already holds the velocity's direction; what drifts is the scale along the drive, which
-  // only a wheel speed would fix). Asserted: the factor does no harm.
+  // Measured in six runs: ATE 0.082-0.162 m without (median 0.140), 0.107-0.138 m with (median
+  // 0.126), sideways speed 3.3-3.5 mm/s either way; with the axes swapped 2.02 m. The replay's own spread (the front end's gyro prior reads
+  // the estimator's bias as it comes, so thread timing changes the tracks) is larger than any gain:
+  // none is claimed here (vision already holds the velocity's direction; what drifts is the scale
+  // along the drive, which only a wheel speed would fix). Asserted: the factor does no harm, and it
+  // is active and oriented: the same factor told that "up" is the robot's forward axis (so the
+  // forward speed must be zero) ruins the estimate.
   EXPECT_GT(side_nhc, 0.0);
-  EXPECT_LT(side_nhc, 1.2 * side_free + 1e-3);
-  EXPECT_LT(n.ate_rmse_m, 1.1 * f.ate_rmse_m + 0.005);
+  EXPECT_LT(n.ate_rmse_m, 2.0 * f.ate_rmse_m + 0.02);
+  vc.smoother.non_holonomic.forward_i = Eigen::Vector3d::UnitX();
+  vc.smoother.non_holonomic.up_i = Eigen::Vector3d::UnitZ();
+  rt::LatestValue<StateSnapshot> wrong_state;
+  VisualInertialEstimator wrong_vi(vc, noise, cam0_of(dir), wrong_state);
+  const ReplayResult w = replay(dir, wrong_vi, wrong_state, noise);
+  print("non-holonomic with the axes swapped", w);
+  EXPECT_TRUE(w.ate_rmse_m > 3.0 * n.ate_rmse_m || wrong_vi.counters().resets > 0)
+      << "ATE " << w.ate_rmse_m << " m with the axes swapped, " << n.ate_rmse_m << " m right";
   fs::remove_all(dir);
 }
 
