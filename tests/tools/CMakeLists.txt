@@ -13,10 +13,11 @@ vio_add_test(eval_peer_agreement_test LABELS unit
 target_compile_definitions(eval_peer_agreement_test PRIVATE VIO_SHARED_DATA_DIR="${PROJECT_SOURCE_DIR}/../shared/data")
 
 # vio-sim (tools/sim): motion/IMU consistency, noise statistics, rendering geometry, dataset round trip, faults.
-foreach(_t sim_imu_test sim_noise_test sim_render_test sim_dataset_test sim_texture_test)
+foreach(_t sim_imu_test sim_noise_test sim_render_test sim_dataset_test sim_texture_test sim_wheel_odometry_test)
   vio_add_test(${_t} LABELS unit SOURCES ${_t}.cpp LIBS vio::tools_sim vio::drivers_replay VioOpenCV::core VioOpenCV::imgcodecs)
   target_compile_definitions(${_t} PRIVATE VIO_SHARED_DATA_DIR="${PROJECT_SOURCE_DIR}/../shared/data")
 endforeach()
+target_link_libraries(sim_wheel_odometry_test PRIVATE vio::can_c)  # decodes the log as the firmware does
 if(VIO_BUILD_BENCHMARKS)
   add_executable(sim_render_bench sim_render_bench.cpp)
   vio_target_defaults(sim_render_bench)

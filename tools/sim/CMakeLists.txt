@@ -9,12 +9,13 @@ add_library(vio_tools_sim
   src/camera_renderer.cpp
   src/fault_spec.cpp
   src/simulation_config.cpp
-  src/simulator.cpp)
+  src/simulator.cpp
+  src/wheel_odometry.cpp)
 add_library(vio::tools_sim ALIAS vio_tools_sim)
 target_include_directories(vio_tools_sim PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(vio_tools_sim
   PUBLIC vio::core_camera vio::core_trajectory vio::drivers_replay Eigen3::Eigen VioOpenCV::core
-  PRIVATE yaml-cpp VioOpenCV::imgcodecs VioOpenCV::imgproc)
+  PRIVATE yaml-cpp VioOpenCV::imgcodecs VioOpenCV::imgproc vio::can_c)
 vio_target_defaults(vio_tools_sim)
 
 add_executable(vio-sim src/main.cpp)

@@ -15,12 +15,17 @@ namespace {
 constexpr std::string_view kUsage =
     "usage: vio-sim --out DIR [--trajectory FILE] [--profile corridor|yard|handheld] [--duration S]\n"
     "               [--seed N] [--stereo] [--config FILE] [--faults SPEC] [--downscale N]\n"
+    "               [--wheel-can-log FILE [--wheel-scale S] [--wheel-noise MPS]]\n"
     "  --trajectory  TUM (t x y z qx qy qz qw) or EuRoC state csv; default: --profile corridor\n"
     "  --duration    seconds to simulate (default: the whole file, 60 s for a profile)\n"
     "  --downscale   cameras at 1/N of their resolution, the same lens (e.g. 4: 188x120 for EuRoC)\n"
     "  --faults      e.g. drop=0.1,dark=30-35,black=12-12.5,saturate=40-41,freeze=50-52,\n"
     "                imu_gap=20-20.1,jitter_ms=2,dup_ts=0.01,ooo_ts=0.01,jump_ts=0.001,imu_saturate=60-60.2,imu_stuck=70-75,\n"
-    "                cam_gap=25-27,cam_time_offset_ms=20\n";
+    "                cam_gap=25-27,cam_time_offset_ms=20\n"
+    "  --wheel-can-log  also write the robot's wheel odometry (VIO_WheelSpeed at 50 Hz: forward speed of\n"
+    "                body z, yaw rate about body x) as a candump -l log on the dataset's clock, for\n"
+    "                vio-firmware --can-in; --wheel-scale multiplies the speeds (a wheel-size error,\n"
+    "                default 1), --wheel-noise is their 1-sigma noise in m/s (default 0.01)\n";
 
 struct UsageError : std::runtime_error {
   using std::runtime_error::runtime_error;
@@ -46,6 +51,8 @@ int main(int argc, char** argv) {
     bool have_profile = false;
     std::string config_file;
     int downscale = 1;
+    std::filesystem::path wheel_log;
+    WheelOdometryConfig wheel;
     for (int i = 1; i < argc; ++i) {
       const std::string_view arg = argv[i];
       auto value = [&]() -> std::string {
@@ -81,6 +88,14 @@ int main(int argc, char** argv) {
         if (!(f >= 1.0 && f <= 16.0 && f == std::floor(f))) throw UsageError("--downscale: expected an integer in 1..16");
         downscale = static_cast<int>(f);
       }
+      else if (arg == "--wheel-can-log") wheel_log = value();
+      else if (arg == "--wheel-scale") {
+        wheel.scale = number("--wheel-scale");
+        if (!(wheel.scale > 0.0)) throw UsageError("--wheel-scale: expected a positive factor");
+      } else if (arg == "--wheel-noise") {
+        wheel.speed_noise_mps = number("--wheel-noise");
+        if (!(wheel.speed_noise_mps >= 0.0)) throw UsageError("--wheel-noise: expected a standard deviation >= 0 (m/s)");
+      }
       else if (arg == "--help" || arg == "-h") { std::fputs(kUsage.data(), stdout); return 0; }
       else throw UsageError("unknown argument '" + std::string(arg) + "'");
     }
@@ -97,6 +112,11 @@ int main(int argc, char** argv) {
     EurocDatasetSink sink(out, config);
     const SimulationStats st = sim.run(sink);
     sink.sync();
+    if (!wheel_log.empty()) {
+      const std::vector<WheelOdometrySample> w = sim.wheel_odometry(wheel);
+      write_wheel_speed_candump(wheel_log, w, wheel);
+      std::printf("wheel odometry: %zu VIO_WheelSpeed frames -> %s\n", w.size(), wheel_log.string().c_str());
+    }
     const double mb = static_cast<double>(bytes_under(out)) / 1e6;
     std::printf("imu rows %zu, groundtruth rows %zu, frames written %zu (dropped instants %zu, cam_gap instants %zu)\n", st.imu_rows,
                 st.groundtruth_rows, st.frames_written, st.frames_dropped, st.frames_gap);

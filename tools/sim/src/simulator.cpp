@@ -22,6 +22,7 @@ constexpr uint64_t kStreamImu = 1, kStreamFaults = 2, kStreamScene = 3, kStreamP
 // ooo_ts / jump_ts draws: a stream of their own, so that adding them changes no other random choice
 // (image streams are kStreamImage + 16 k, never 6).
 constexpr uint64_t kStreamTimestampFaults = 6;
+constexpr uint64_t kStreamWheelOdometry = 7;  // wheel speeds (also never an image stream)
 constexpr double kProfileDefaultDurationS = 60.0;
 constexpr int64_t kProfileEpochNs = 1'000'000'000;  // profiles start at t = 1 s
 
@@ -291,6 +292,10 @@ SimulationStats Simulator::run(DatasetSink& sink) {
   st.total_s = seconds_since(t_start);
   st.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall_start).count();
   return st;
+}
+
+std::vector<WheelOdometrySample> Simulator::wheel_odometry(const WheelOdometryConfig& config) const {
+  return synthesize_wheel_odometry(*spline_, t_begin_ns_, t_end_ns_, config, derive_seed(config_.seed, kStreamWheelOdometry));
 }
 
 }  // namespace vio::tools

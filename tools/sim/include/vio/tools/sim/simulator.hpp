@@ -16,6 +16,7 @@
 #include "vio/tools/sim/scene.hpp"
 #include "vio/tools/sim/se3_spline.hpp"
 #include "vio/tools/sim/simulation_config.hpp"
+#include "vio/tools/sim/wheel_odometry.hpp"
 
 namespace vio::tools {
 
@@ -82,6 +83,9 @@ class Simulator {
   explicit Simulator(SimulationConfig config);
 
   SimulationStats run(DatasetSink& sink);
+  // The wheel odometry of this motion over [t_begin_ns, t_end_ns] (its own random stream: adding it
+  // changes nothing else of the run). Throws std::invalid_argument on a bad config.
+  std::vector<WheelOdometrySample> wheel_odometry(const WheelOdometryConfig& config) const;
 
   const SimulationConfig& config() const { return config_; }
   const Se3Spline& spline() const { return *spline_; }
