@@ -36,6 +36,17 @@ PoseCanConfig pose_can_config(const FirmwareConfig& config) {
   return c;
 }
 
+InboundCanReceiverConfig inbound_can_config(const FirmwareConfig& config, bool fifo) {
+  InboundCanReceiverConfig c;
+  c.base_id = config.can.base_id;
+  c.commands = config.can.commands;
+  c.wheel_speed = config.can.wheel_speed;
+  c.thread.name = "vio-can-rx";
+  c.thread.cpu = config.threads.publisher.cpu;
+  c.thread.fifo_priority = fifo && config.threads.publisher.priority > 1 ? config.threads.publisher.priority - 1 : 0;
+  return c;
+}
+
 std::string place_current_thread(const ThreadPlacement& placement) {
   std::string refused;
   if (placement.cpu >= 0) {

@@ -4,6 +4,7 @@
 #include <cstddef>
 #include <string>
 
+#include "vio/firmware/can_inbound_receiver.hpp"
 #include "vio/firmware/firmware_config.hpp"
 #include "vio/firmware/pose_can_encoder.hpp"
 #include "vio/firmware/sensor_pipeline.hpp"
@@ -19,6 +20,12 @@ SensorPipelineConfig pipeline_config(const FirmwareConfig& config, bool fifo);
 // group every imu/pose_rate epochs, Velocity/AngularRate every imu/twist_rate, VIO_PoseFD with the
 // pose group when can.fd.
 PoseCanConfig pose_can_config(const FirmwareConfig& config);
+
+// can.* -> the CAN receive thread (vio-can-rx): base id, can.commands, can.wheel_speed. threads.* has no
+// slot of its own for it: it shares the publisher's CPU (threads.publisher.cpu) one SCHED_FIFO priority
+// below the publisher (it sleeps in receive() and wakes for a few frames per second; the publisher's
+// IMU-to-CAN path must not wait for it); fifo = false leaves it SCHED_OTHER like the others.
+InboundCanReceiverConfig inbound_can_config(const FirmwareConfig& config, bool fifo);
 
 // Pins / prioritises the calling thread (the health thread) as threads.health says. Returns an
 // empty string, or what was refused (the thread then runs on as it was).

@@ -8,7 +8,7 @@ namespace vio::firmware {
 
 const char* cli_usage() {
   return "usage: vio-firmware --replay DIR [--config FILE] [--speed 1|N|max] [--mono] [--trajectory-out F.tum]\n"
-         "                    [--can-log F.log] [--stats-out F.json] [--quiet]\n"
+         "                    [--can-log F.log] [--can-in F.log] [--stats-out F.json] [--quiet]\n"
          "       vio-firmware --config FILE [--record DIR] [--duration S] [--trajectory-out F.tum]\n"
          "                    [--can-log F.log] [--stats-out F.json] [--quiet]      (live sensors)\n"
          "       vio-firmware --check-config FILE\n"
@@ -21,6 +21,8 @@ const char* cli_usage() {
          "  --mono              replay cam0 only, also when the dataset has cam1 (stereo is the default then)\n"
          "  --trajectory-out F  write every published pose as TUM lines (t x y z qx qy qz qw)\n"
          "  --can-log F         write the CAN frames in candump -l format (live: instead of can.interface)\n"
+         "  --can-in F          replay: receive the frames of candump -l log F (VIO_Command, VIO_WheelSpeed), each\n"
+         "                      when the replay reaches its time stamp (dataset clock in seconds, EuRoC ns / 1e9)\n"
          "  --stats-out F       write run statistics as one JSON object at exit\n"
          "  --record DIR        live: also write the camera and IMU streams to DIR as a EuRoC dataset\n"
          "                      (mav0/, with sensor.yaml from the calibration) for a later --replay DIR\n"
@@ -62,6 +64,7 @@ CliParse parse_cli(const std::vector<std::string>& args) {
     else if (a == "--check-config") target = &o.check_config;
     else if (a == "--trajectory-out") target = &o.trajectory_out;
     else if (a == "--can-log") target = &o.can_log;
+    else if (a == "--can-in") target = &o.can_in;
     else if (a == "--stats-out") target = &o.stats_out;
     else if (a == "--record") target = &o.record_dir;
     else if (a == "--duration") target = &duration;
@@ -99,6 +102,9 @@ CliParse parse_cli(const std::vector<std::string>& args) {
   }
   if (!o.record_dir.empty() && !o.replay_dir.empty()) {
     return fail("--record records live sensors: give it with --config FILE, without --replay");
+  }
+  if (!o.can_in.empty() && o.replay_dir.empty()) {
+    return fail("--can-in replays received CAN frames: give it with --replay DIR (live, frames come from can.interface)");
   }
   if (o.replay_dir.empty() && o.config_file.empty()) {
     return fail("no input: give --replay DIR, or --config FILE for the live sensors it names");

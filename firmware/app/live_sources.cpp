@@ -15,6 +15,7 @@
 #include "vio/drivers/socketcan/socketcan_bus.hpp"
 #include "vio/drivers/v4l2/v4l2_camera.hpp"
 #include "vio/firmware/candump_log_bus.hpp"
+#include "vio_can.h"
 #include "vio/hal/clock.hpp"
 #include "vio/rt/clock.hpp"
 
@@ -149,7 +150,10 @@ class LiveSources final : public SensorSources {
       drivers::SocketCanConfig s;
       s.interface = cfg.can.interface;
       s.fd = cfg.can.fd;
-      // No receive filter: this build sends only (can.commands is read, not acted on yet).
+      // The kernel passes on only our inbound frames (VIO_Command, VIO_WheelSpeed): the receive
+      // thread is not woken by the rest of the bus traffic.
+      s.filters = {drivers::CanIdFilter{cfg.can.base_id + VIO_CAN_OFFSET_COMMAND, 0x7FF, false},
+                   drivers::CanIdFilter{cfg.can.base_id + VIO_CAN_OFFSET_WHEEL_SPEED, 0x7FF, false}};
       try {
         socket_ = std::make_unique<drivers::SocketCanBus>(s);
       } catch (const std::invalid_argument& e) {
@@ -166,6 +170,7 @@ class LiveSources final : public SensorSources {
     if (can_log_) return can_log_.get();
     return socket_.get();
   }
+  hal::CanBus* can_input() override { return can_log_ ? nullptr : socket_.get(); }
   const ReplayCalibration& calibration() const override { return calibration_; }
   bool paced() const override { return true; }
   bool lossless() const override { return false; }

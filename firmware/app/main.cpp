@@ -4,7 +4,10 @@
 // start, front end + fixed-lag smoother, IMU-only fallback flagged inertial_only) behind the
 // pipeline's SampleSink, the pose publisher (CAN, trajectory) on every IMU sample and, with
 // --record, the recorder on the pipeline's sensor tap. The main thread is the health thread
-// (signals, statistics, systemd notifications).
+// (signals, statistics, systemd notifications). With a CAN input (the SocketCAN bus live, --can-in in
+// a replay) the CAN receive thread (vio-can-rx) takes VIO_Command and VIO_WheelSpeed frames; the
+// commands go to the publisher, which answers them (firmware/can/README.md "Commands").
+#include <cstdint>
 #include <cstdio>
 #include <exception>
 #include <filesystem>
@@ -24,6 +27,8 @@
 #include "sensor_recorder.hpp"
 #include "signal_events.hpp"
 #include "tum_writer.hpp"
+#include "vio/firmware/can_command_queue.hpp"
+#include "vio/firmware/can_inbound_receiver.hpp"
 #include "vio/firmware/firmware_config.hpp"
 #include "vio/firmware/pose_publisher.hpp"
 #include "vio/firmware/sd_notify.hpp"
@@ -34,6 +39,17 @@
 #include "vio/rt/rt_thread.hpp"
 
 namespace {
+
+// A VIO_Command reset, from the publisher thread to the estimator (an atomic request it acts on at
+// its first IMU sample after the command's reception).
+class EstimatorReset final : public vio::firmware::ResetRequestTarget {
+ public:
+  explicit EstimatorReset(vio::firmware::VisualInertialEstimator& e) : estimator_(e) {}
+  bool request_reset(std::int64_t received_t_ns) noexcept override { return estimator_.request_reset(received_t_ns); }
+
+ private:
+  vio::firmware::VisualInertialEstimator& estimator_;
+};
 
 // --check-config FILE: the resolved configuration on stdout, or the error; nothing else runs.
 int check_config(const std::string& file) {
@@ -117,6 +133,17 @@ int run(const vio::firmware::CliOptions& opt) {
   firmware::VisualInertialEstimator& estimator = *estimator_owner;
   firmware::PosePublisher publisher(state, noise, sources.can_bus(), firmware::pose_can_config(cfg), sources.lossless(),
                                     estimator_config.imu_range);
+  // Inbound CAN: the receive thread -> commands -> the publisher (the only sender), which answers.
+  // A lossless replay's publisher may lag the input by seconds: it waits for each command's time.
+  firmware::CanCommandQueue commands;
+  EstimatorReset estimator_reset(estimator);
+  publisher.connect_commands(commands, &estimator_reset, sources.lossless() ? INT64_MAX : 1'000'000'000,
+                             cfg.smoother.non_holonomic.forward_i);
+  std::unique_ptr<firmware::InboundCanReceiver> can_receiver;
+  if (hal::CanBus* in = sources.can_input(); in != nullptr) {
+    can_receiver = std::make_unique<firmware::InboundCanReceiver>(*in, commands,
+                                                                  firmware::inbound_can_config(cfg, sources.paced()));
+  }
 
   // --record: the recorder on the pipeline's sensor tap.
   std::unique_ptr<firmware::SensorRecorder> recorder;
@@ -144,6 +171,13 @@ int run(const vio::firmware::CliOptions& opt) {
   config.frame_stage = &estimator.front_end_stage();  // the front end on its own thread (threads.frontend)
   firmware::SensorPipeline pipeline(sources.imu(), sources.camera(), estimator, config, &publisher);
 
+  std::string can_rx_report;  // for the statistics' "threads", like the pipeline's threads
+  if (can_receiver) {
+    if (const std::string err = can_receiver->start(); !err.empty() && !quiet) {
+      std::fprintf(stderr, "vio-firmware: warning: %s\n", err.c_str());
+    }
+    if (const rt::RtThreadReport* r = can_receiver->thread_report(); r != nullptr) can_rx_report = r->to_string();
+  }
   const std::int64_t t0 = rt::monotonic_now_ns();
   if (const std::string err = pipeline.start(); !err.empty()) {
     const std::string detail = sources.start_failure_detail();
@@ -163,6 +197,7 @@ int run(const vio::firmware::CliOptions& opt) {
     firmware::RunStats s;
     s.wall_s = static_cast<double>(rt::monotonic_now_ns() - t0) * 1e-9;
     s.pipeline = pipeline.stats();
+    if (!can_rx_report.empty()) s.pipeline.thread_reports.push_back(can_rx_report);
     s.frame_processing_ns = pipeline.frame_processing_ns().summary();
     s.frame_cpu_ns = pipeline.frame_cpu_ns().summary();
     s.frontend_ns = pipeline.frame_stage_ns().summary();
@@ -170,13 +205,15 @@ int run(const vio::firmware::CliOptions& opt) {
     s.imu_to_can_ns = publisher.imu_to_can_ns().summary();
     s.publisher = publisher.stats();
     s.init_time_s = estimator.init_time_s();
-    s.moving_start = estimator.counters().moving_starts > 0;
-    s.dynamic_start = estimator.counters().dynamic_starts > 0;
+    // The start after power-on (a start after a requested reset is a restart, counted in reset_count).
+    s.moving_start = estimator.counters().first_start == 2;
+    s.dynamic_start = estimator.counters().first_start == 3;
     s.time_offset_ms = 1e3 * estimator.time_offset_s();
     if (cfg.smoother.estimate_time_offset) s.time_offset_sigma_ms = 1e3 * estimator.time_offset_sigma_s();
     s.lossless = sources.lossless();
     const firmware::VisualInertialEstimatorCounters counters = estimator.counters();
     s.estimator_resets = counters.resets;
+    if (can_receiver) s.can_in = can_receiver->stats();
     s.reprojection_rms_px_mean = counters.reprojection_rms_px_mean;
     s.reprojection_rms_px_recent = counters.reprojection_rms_px_recent;
     s.data_span_s = sources.data_span_s(s.pipeline, s.wall_s);
@@ -209,10 +246,13 @@ int run(const vio::firmware::CliOptions& opt) {
       next_stats_ns = now + stats_period_ns;
     }
     const auto ps = publisher.stats();
-    watchdog.tick(now, pipeline.progress(), what + ": " + std::to_string(ps.epochs) + " poses");
+    std::vector<firmware::ThreadProgress> progress = pipeline.progress();
+    if (can_receiver) progress.push_back(can_receiver->progress());
+    watchdog.tick(now, progress, what + ": " + std::to_string(ps.epochs) + " poses");
   }
   if (notify.enabled()) notify.send("STOPPING=1");
   pipeline.stop();
+  if (can_receiver) can_receiver->stop();
   poses_written += trajectory.drain(publisher);
   const bool can_flushed = sources.flush_can();
   std::optional<firmware::SensorRecorderStats> recorded;

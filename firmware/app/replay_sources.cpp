@@ -3,13 +3,17 @@
 #include <exception>
 #include <memory>
 #include <string>
+#include <utility>
+#include <vector>
 
 #include "exit_codes.hpp"
 #include "vio/drivers/replay/euroc_dataset.hpp"
 #include "vio/drivers/replay/replay_camera.hpp"
 #include "vio/drivers/replay/replay_clock.hpp"
 #include "vio/drivers/replay/replay_imu.hpp"
+#include "replay_can_input.hpp"
 #include "vio/firmware/candump_log_bus.hpp"
+#include "vio/firmware/candump_log_reader.hpp"
 #include "vio/rt/clock.hpp"
 
 namespace vio::firmware {
@@ -31,9 +35,15 @@ class ReplaySources final : public SensorSources {
     can_ = std::make_unique<CandumpLogBus>(options_.can_log, clock_, interface);
   }
 
+  // Before the IMU starts: at max speed the input holds the IMU back at each frame's stamp.
+  void open_can_input(std::vector<hal::CanFrame> frames) {
+    can_in_ = std::make_unique<ReplayCanInput>(std::move(frames), clock_);
+  }
+
   hal::Imu& imu() override { return imu_; }
   hal::Camera& camera() override { return camera_; }
   hal::CanBus* can_bus() override { return can_.get(); }
+  hal::CanBus* can_input() override { return can_in_.get(); }
   const ReplayCalibration& calibration() const override { return calibration_; }
   bool paced() const override { return options_.speed > 0.0; }
   bool lossless() const override { return options_.speed <= 0.0; }
@@ -78,6 +88,7 @@ class ReplaySources final : public SensorSources {
   drivers::ReplayImu imu_;
   drivers::ReplayCamera camera_;
   std::unique_ptr<CandumpLogBus> can_;
+  std::unique_ptr<ReplayCanInput> can_in_;
 };
 
 }  // namespace
@@ -101,7 +112,19 @@ SourcesResult make_replay_sources(const FirmwareConfig& config, const CliOptions
     r.error = e.what();
     return r;
   }
+  // --can-in is read before anything is created, so a bad log leaves no empty --can-log behind.
+  CandumpLog can_in;
+  if (!options.can_in.empty()) {
+    try {
+      can_in = read_candump_log(options.can_in);
+    } catch (const std::exception& e) {
+      r.exit_code = kExitInput;
+      r.error = std::string("--can-in: ") + e.what();
+      return r;
+    }
+  }
   auto sources = std::make_unique<ReplaySources>(dataset, calibration, options);
+  if (!options.can_in.empty()) sources->open_can_input(std::move(can_in.frames));
   if (!options.can_log.empty()) {
     try {
       sources->open_can_log(config.can.interface);

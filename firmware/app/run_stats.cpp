@@ -89,6 +89,16 @@ std::string to_json(const RunStats& s) {
   o << "  \"reprojection_rms_px\": {\"mean\": " << num(s.reprojection_rms_px_mean)
     << ", \"recent\": " << num(s.reprojection_rms_px_recent) << "},\n";
   o << "  \"reset_count\": " << s.estimator_resets << ",\n";
+  // Inbound CAN (firmware/can/README.md "Commands"): every received VIO_Command is either answered
+  // (accepted + rejected + unknown + malformed = acks), ignored (can.commands: false) or dropped.
+  o << "  \"can_commands\": {\"received\": " << s.can_in.commands_received << ", \"accepted\": " << pub.commands_accepted
+    << ", \"rejected\": " << pub.commands_rejected << ", \"unknown\": " << pub.commands_unknown
+    << ", \"malformed\": " << pub.commands_malformed << ", \"ignored\": " << s.can_in.commands_ignored
+    << ", \"dropped\": " << s.can_in.commands_dropped << ", \"acks_sent\": " << pub.acks_sent
+    << ", \"acks_failed\": " << pub.acks_failed << ", \"origin_changes\": " << pub.origin_changes << "},\n";
+  o << "  \"wheel_speed\": {\"received\": " << s.can_in.wheel_speed_received << ", \"lost\": " << s.can_in.wheel_speed_lost
+    << ", \"malformed\": " << s.can_in.wheel_speed_malformed << ", \"ignored\": " << s.can_in.wheel_speed_ignored
+    << "},\n";
   const char* status_names[4] = {"initialising", "tracking", "inertial_only", "lost"};
   o << "  \"status_share\": {";
   for (std::size_t k = 0; k < 4; ++k) {
@@ -137,6 +147,13 @@ std::string to_summary(const RunStats& s) {
       << num(static_cast<double>(s.imu_to_can_ns.p99) * 1e-3) << " us, p99.9 "
       << num(static_cast<double>(s.imu_to_can_ns.p999) * 1e-3) << " us, max "
       << num(static_cast<double>(s.imu_to_can_ns.max) * 1e-3) << " us\n";
+  }
+  if (s.can_in.frames > 0) {
+    o << "can in: " << s.can_in.commands_received << " commands (" << pub.commands_accepted << " accepted, "
+      << pub.commands_rejected << " rejected, " << pub.commands_unknown << " unknown, " << pub.commands_malformed
+      << " malformed, " << s.can_in.commands_ignored << " ignored); " << s.can_in.wheel_speed_received
+      << " wheel speeds (" << s.can_in.wheel_speed_lost << " lost, " << s.can_in.wheel_speed_malformed << " malformed, "
+      << s.can_in.wheel_speed_ignored << " ignored)\n";
   }
   const std::string init_mode =
       s.dynamic_start ? "dynamic start: structure from motion + alignment" : s.moving_start ? "moving start" : "static";

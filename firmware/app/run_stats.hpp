@@ -7,6 +7,7 @@
 
 #include "sensor_recorder.hpp"
 
+#include "vio/firmware/can_inbound_receiver.hpp"
 #include "vio/firmware/pose_publisher.hpp"
 #include "vio/firmware/sensor_pipeline.hpp"
 #include "vio/rt/latency_histogram.hpp"
@@ -35,6 +36,9 @@ struct RunStats {
   // figures include that queueing and say nothing about real-time latency.
   bool lossless = false;
   std::uint64_t estimator_resets = 0;  // re-initialisations after divergence or a long gap
+  // The CAN receive thread's counts (zeros when nothing is received); the command results are the
+  // publisher's (PosePublisherStats::commands_*).
+  InboundCanStats can_in;
   double wall_s = 0.0;
   double cpu_total_s = 0.0;
   double peak_rss_mb = 0.0;

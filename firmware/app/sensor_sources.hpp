@@ -24,6 +24,10 @@ class SensorSources {
   virtual hal::Camera& camera() = 0;
   // The pose output: a SocketCAN bus, a --can-log file, or null (no CAN).
   virtual hal::CanBus* can_bus() = 0;
+  // Where received frames come from (the CAN receive thread's bus): the SocketCAN bus live (the same
+  // object as can_bus(): send from the publisher, receive from the receiver), the --can-in log in a
+  // replay, or null (nothing is received: --can-log live, a replay without --can-in, no CAN).
+  virtual hal::CanBus* can_input() = 0;
   // The calibration the estimator runs with (and a recording's sensor.yaml is written from).
   virtual const ReplayCalibration& calibration() const = 0;
   // Sensor time advances with CLOCK_MONOTONIC (live, or a replay at 1x / Nx): SCHED_FIFO applies.

@@ -4,10 +4,13 @@ add_library(vio_firmware_can STATIC
   src/pose_can_encoder.cpp
   src/candump_log_writer.cpp
   src/candump_log_bus.cpp
-  src/can_inbound.cpp)
+  src/can_inbound.cpp
+  src/can_inbound_receiver.cpp
+  src/candump_log_reader.cpp)
 add_library(vio::firmware_can ALIAS vio_firmware_can)
 target_include_directories(vio_firmware_can PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
-target_link_libraries(vio_firmware_can PUBLIC vio::hal Threads::Threads)
+# vio::firmware_pipeline for ThreadProgress (the receive thread's liveness for the watchdog).
+target_link_libraries(vio_firmware_can PUBLIC vio::hal vio::rt vio::firmware_pipeline Threads::Threads)
 vio_target_defaults(vio_firmware_can)
 
 

@@ -77,6 +77,21 @@ set_tests_properties(can_log2asc_accepts_log PROPERTIES LABELS unit TIMEOUT 60 F
 vio_add_test(pose_publisher_test LABELS unit SOURCES pose_publisher_test.cpp
   LIBS vio::firmware_publisher vio::drivers_fake vio::rt_alloc_guard)
 
+# Inbound CAN (issue 5): VIO_Command in the publisher (set origin, reset, acks), the receive thread
+# on a fake bus (allocation guard, a receiver + publisher thread pair), the --can-in log reader and
+# the replay input.
+vio_add_test(can_commands_test LABELS unit SOURCES can_commands_test.cpp
+  LIBS vio::firmware_publisher vio::firmware_can vio::firmware_app vio::drivers_fake vio::drivers_replay
+       vio::rt_alloc_guard TIMEOUT 120)
+# vio-firmware --replay --can-in end to end on a vio-sim corridor (reset at ~8 s, set origin at ~14 s):
+# acks in the --can-log output, ResetCounter, the trajectory, the statistics; a bad --can-in log.
+vio_add_test(can_command_replay_test LABELS e2e SOURCES can_command_replay_test.cpp
+  LIBS vio::firmware_can vio::tools_sim TIMEOUT 900)
+target_include_directories(can_command_replay_test PRIVATE ${PROJECT_SOURCE_DIR}/tests/support)
+add_dependencies(can_command_replay_test vio-firmware)
+target_compile_definitions(can_command_replay_test PRIVATE VIO_FIRMWARE_BIN="$<TARGET_FILE:vio-firmware>"
+  $<$<BOOL:${CMAKE_CROSSCOMPILING}>:VIO_CROSSCOMPILING=1>)
+
 # Fault matrix, IMU timestamps: a vio-sim recording with dup/ooo/jump stamps replayed (skip mode)
 # through pipeline + InertialOnlyEstimator + PosePublisher -> FakeCanBus.
 vio_add_test(replay_timestamp_faults_test LABELS faults SOURCES replay_timestamp_faults_test.cpp

@@ -19,6 +19,7 @@
 
 #include <algorithm>
 #include <cerrno>
+#include <cmath>
 #include <cstddef>
 #include <cstdlib>
 #include <cstring>
@@ -166,6 +167,107 @@ TEST_F(FirmwareLiveHil, RunsOnVividUhidAndVcanUntilSigterm) {
   EXPECT_GT(state, 0U) << "candump saw no VIO_State on vcan0";
   EXPECT_LE(static_cast<double>(ours), can_out) << "candump saw more than was sent";
   EXPECT_GE(static_cast<double>(ours), 0.9 * can_out) << "frames counted as sent but not on the bus";
+}
+
+// VIO_Command on vcan0 from can-utils' cansend (another process on the bus, as a supervisor would
+// be): the firmware's CAN receive thread takes it, the publisher answers with a VIO_CommandAck that
+// candump sees, and a set origin shows in the decoded pose (the epoch after the ack at 0, the
+// ResetCounter + 1); an unknown command is answered unknown_command.
+TEST_F(FirmwareLiveHil, CansendCommandsAreAcknowledgedAndSetOriginMovesThePose) {
+  VirtualImu imu;
+  ASSERT_TRUE(imu.ok());
+  ASSERT_FALSE(VirtualImu::hidraw_path().empty()) << "no hidraw node for the uhid device";
+  imu.start_emitting();
+  const fs::path dump = "/tmp/cmd-candump.log";
+  ASSERT_EQ(sh(std::string(kCandump) + " -L vcan0 > " + dump.string() + " 2>&1 & echo $! > /tmp/candump.pid"), 0);
+  rt::sleep_for_ns(300 * kMs);
+  vio::test::NotifySocket notify("live_hil_cmd");
+  ASSERT_TRUE(notify.bound());
+  const fs::path out = dir_ / "cmd-out.txt";
+  const fs::path stats = dir_ / "cmd-stats.json";
+  const pid_t pid = spawn({"--config", (dir_ / "live.yaml").string(), "--stats-out", stats.string()},
+                          {"NOTIFY_SOCKET=" + notify.name()}, out);
+  ASSERT_GT(pid, 0);
+  EXPECT_FALSE(notify.wait_for("READY=1", 60'000).empty()) << read_file(out);
+  // The static start needs a still window (the virtual IMU is at rest); then a set origin is taken.
+  rt::sleep_for_ns(4000 * kMs);
+  EXPECT_EQ(sh("/usr/bin/cansend vcan0 320#0242"), 0);  // set origin, token 0x42
+  rt::sleep_for_ns(500 * kMs);
+  EXPECT_EQ(sh("/usr/bin/cansend vcan0 320#0733"), 0);  // no such command, token 0x33
+  rt::sleep_for_ns(1000 * kMs);
+  ASSERT_EQ(::kill(pid, SIGTERM), 0);
+  const int rc = wait_exit(pid, 30'000);
+  rt::sleep_for_ns(300 * kMs);
+  (void)sh("kill $(cat /tmp/candump.pid)");
+  imu.stop_emitting();
+  std::printf("--- vio-firmware output ---\n%s---\n", read_file(out).c_str());
+  ASSERT_EQ(rc, 0);
+
+  // candump -L: "(t) vcan0 ID#DATA". Acks, and the VIO_State / VIO_PositionX/Y/Z around them.
+  struct Line {
+    int id;
+    std::vector<std::uint8_t> data;
+  };
+  std::vector<Line> lines;
+  std::ifstream in(dump);
+  for (std::string line; std::getline(in, line);) {
+    std::smatch m;
+    if (!std::regex_search(line, m, std::regex(" vcan0 ([0-9A-F]{3})#([0-9A-F]*)"))) continue;
+    Line l{std::stoi(m[1].str(), nullptr, 16), {}};
+    const std::string hex = m[2].str();
+    for (std::size_t k = 0; k + 1 < hex.size(); k += 2) l.data.push_back(static_cast<std::uint8_t>(std::stoi(hex.substr(k, 2), nullptr, 16)));
+    l.data.resize(8, 0);
+    lines.push_back(l);
+  }
+  std::vector<std::size_t> acks;
+  for (std::size_t k = 0; k < lines.size(); ++k) {
+    if (lines[k].id == 0x321) acks.push_back(k);
+  }
+  ASSERT_EQ(acks.size(), 2U) << "candump saw " << acks.size() << " VIO_CommandAck";
+  vio_can_command_ack a{};
+  vio_can_command_ack_decode(lines[acks[0]].data.data(), &a);
+  EXPECT_EQ(a.command, VIO_CAN_COMMAND_SET_ORIGIN);
+  EXPECT_EQ(a.token, 0x42);
+  EXPECT_EQ(a.result, VIO_CAN_RESULT_ACCEPTED);
+  vio_can_command_ack_decode(lines[acks[1]].data.data(), &a);
+  EXPECT_EQ(a.command, 0x07);
+  EXPECT_EQ(a.token, 0x33);
+  EXPECT_EQ(a.result, VIO_CAN_RESULT_UNKNOWN_COMMAND);
+
+  // The epoch before the ack and the one after it: ResetCounter + 1, and the position at the origin.
+  auto state_near = [&](std::size_t from, int step, vio_can_state& st) {
+    for (std::size_t k = from; k < lines.size(); k = static_cast<std::size_t>(static_cast<long>(k) + step)) {
+      if (lines[k].id == 0x300) {
+        vio_can_state_decode(lines[k].data.data(), &st);
+        return k;
+      }
+      if (k == 0) break;
+    }
+    return lines.size();
+  };
+  vio_can_state before{}, after{};
+  ASSERT_LT(state_near(acks[0], -1, before), lines.size());
+  const std::size_t at = state_near(acks[0], +1, after);
+  ASSERT_LT(at, lines.size());
+  EXPECT_EQ(after.reset_counter, static_cast<std::uint8_t>(before.reset_counter + 1));
+  double pos[3] = {1e9, 1e9, 1e9};
+  for (std::size_t k = at + 1; k < lines.size() && k < at + 8; ++k) {
+    if (lines[k].id < 0x301 || lines[k].id > 0x303) continue;
+    vio_can_position_x px{};
+    vio_can_position_x_decode(lines[k].data.data(), &px);  // X, Y, Z share the position layout
+    if (px.seq == after.seq) pos[lines[k].id - 0x301] = px.position_x_m;
+  }
+  std::printf("set origin: ResetCounter %u -> %u, position after the ack %.3f %.3f %.3f m\n", before.reset_counter,
+              after.reset_counter, pos[0], pos[1], pos[2]);
+  for (double p : pos) EXPECT_LT(std::abs(p), 0.002) << "the first epoch after the ack is not at the origin";
+
+  const std::string json = read_file(stats);
+  const std::size_t obj = json.find("\"can_commands\": {");
+  ASSERT_NE(obj, std::string::npos) << json;
+  const std::string cmds = json.substr(obj, json.find('}', obj) - obj);
+  EXPECT_EQ(json_number(cmds, "received"), 2.0) << cmds;
+  EXPECT_EQ(json_number(cmds, "accepted"), 1.0) << cmds;
+  EXPECT_EQ(json_number(cmds, "unknown"), 1.0) << cmds;
 }
 
 // Steps CLOCK_REALTIME by delta_s (as `date -s` or an NTP step would).

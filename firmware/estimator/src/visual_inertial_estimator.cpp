@@ -32,6 +32,10 @@ core::ImuMeasurement to_measurement(const hal::ImuSample& s) {
 constexpr double kReprojectionAverageAlpha = 0.01;
 // Publish every this many IMU samples while dead-reckoning (the publisher propagates in between).
 constexpr int kDeadReckoningPublishEvery = 4;
+// A reset request stamped further ahead of the IMU than this is not on the IMU's clock: acted on now.
+constexpr std::int64_t kResetStampAheadMaxNs = 10'000'000'000;
+// After a requested reset, a still IMU window is a static start only below this dead-reckoned speed.
+constexpr double kStillAfterResetMaxSpeedMps = 0.2;
 
 }  // namespace
 
@@ -102,11 +106,20 @@ void VisualInertialEstimator::start_moving(const core::ImuMeasurement& m) {
   s.tilt_rad = config_.moving_start_tilt_sigma_rad;
   s.velocity_mps = config_.moving_start_velocity_sigma_mps;
   s.gyro_bias_rps = 0.02;
-  const core::Matrix15d P = core::start_covariance(x0.nav.R_w_i, s);
+  core::Matrix15d P = core::start_covariance(x0.nav.R_w_i, s);
+  if (reanchor_) {
+    place_at_dead_reckoning(x0, P);
+    // After a requested reset the dead-reckoned velocity and biases are better means than zero
+    // (with the same wide sigmas): at a constant velocity neither the IMU nor a monocular camera
+    // observes the speed, and a zero-velocity prior would stop the pose.
+    x0.nav.v_w = dead_reckoning_.state().v_w;
+    x0.bias = dead_reckoning_.bias();
+  }
   start_smoother(x0, P);
   if (!started_) return;
+  reanchor_ = false;
   moving_starts_.fetch_add(1, std::memory_order_relaxed);
-  init_time_ns_.store(m.t_ns - t_first_imu_ns_, std::memory_order_relaxed);
+  note_init_time(m.t_ns - t_first_imu_ns_, 2);
   publish(x0.nav, x0.bias, P, EstimatorStatus::inertial_only, 0, 0);
 }
 
@@ -116,11 +129,15 @@ void VisualInertialEstimator::try_dynamic_start(const core::TrackedFrame& tracke
   const core::VisualInertialInitialization& r = dynamic_initializer_.result();
   dynamic_init_attempts_.store(static_cast<std::uint64_t>(r.attempts), std::memory_order_relaxed);
   if (st != core::ViInitStatus::kInitialized) return;
-  start_smoother(r.state, r.covariance);
+  core::WindowState x0 = r.state;
+  core::Matrix15d P = r.covariance;
+  if (reanchor_) place_at_dead_reckoning(x0, P);
+  start_smoother(x0, P);
   if (!started_) return;
+  reanchor_ = false;
   dynamic_starts_.fetch_add(1, std::memory_order_relaxed);
-  init_time_ns_.store(r.state.nav.t_ns - t_first_imu_ns_, std::memory_order_relaxed);
-  publish(r.state.nav, r.state.bias, r.covariance, EstimatorStatus::inertial_only, 0, 0);
+  note_init_time(r.state.nav.t_ns - t_first_imu_ns_, 3);
+  publish(x0.nav, x0.bias, P, EstimatorStatus::inertial_only, 0, 0);
 }
 
 bool VisualInertialEstimator::diverged(const core::WindowState& x) const {
@@ -148,22 +165,50 @@ void VisualInertialEstimator::on_imu(const hal::ImuSample& sample) noexcept {
   if (!smoother_.add_imu(m)) return;  // not after the previous sample, or not finite
   t_last_imu_ns_ = m.t_ns;
   if (t_first_imu_ns_ < 0) t_first_imu_ns_ = m.t_ns;
+  if (t_init_start_ns_ < 0) t_init_start_ns_ = m.t_ns;
+  if (const std::int64_t after = reset_after_ns_.load(std::memory_order_acquire);
+      after != INT64_MAX && (m.t_ns > after || after - m.t_ns > kResetStampAheadMaxNs)) {
+    reset_after_ns_.store(INT64_MAX, std::memory_order_relaxed);  // (a request in between is merged)
+    reset_on_request(m);
+    return;
+  }
   if (has_pending_ && m.t_ns >= pending_t_imu_ns_) {
     has_pending_ = false;
     use_tracked(pending_);
   }
   if (!started_) {
+    if (reanchor_) {
+      // Re-initialising after a requested reset: the last state dead-reckoned, said as initialising.
+      dead_reckoning_.add(m);
+      if (dead_reckoning_publish_phase_++ % kDeadReckoningPublishEvery == 0) {
+        publish(dead_reckoning_.state(), dead_reckoning_.bias(), dead_reckoning_.covariance(),
+                EstimatorStatus::initialising, 0, 0);
+      }
+    }
     const core::StaticInitStatus st = initializer_.add(m);
+    // A still IMU window is also what a constant velocity looks like: after a requested reset the
+    // dead-reckoned speed tells them apart. Cruising is no static start (its v = 0 prior would fight
+    // vision) but a moving start at once: the window's mean specific force is the up direction.
+    if (st == core::StaticInitStatus::kInitialized && reanchor_ &&
+        dead_reckoning_.state().v_w.norm() > kStillAfterResetMaxSpeedMps) {
+      start_moving(m);  // (from the window's statistics, so before the reset below)
+      if (!started_) initializer_.reset();
+      return;
+    }
     if (st == core::StaticInitStatus::kMoving && config_.moving_start_after_s > 0.0 &&
-        static_cast<double>(m.t_ns - t_first_imu_ns_) * 1e-9 >= config_.moving_start_after_s) {
+        static_cast<double>(m.t_ns - t_init_start_ns_) * 1e-9 >= config_.moving_start_after_s) {
       start_moving(m);
       return;
     }
     if (st != core::StaticInitStatus::kInitialized) return;
     const core::StaticInitialization& r = initializer_.result();
-    start_smoother(core::WindowState{r.state, r.bias}, r.covariance);
-    init_time_ns_.store(r.time_to_initialize_ns, std::memory_order_relaxed);
-    publish(r.state, r.bias, r.covariance, EstimatorStatus::inertial_only, 0, 0);
+    core::WindowState x0{r.state, r.bias};
+    core::Matrix15d P = r.covariance;
+    if (reanchor_) place_at_dead_reckoning(x0, P);
+    start_smoother(x0, P);
+    if (started_) reanchor_ = false;
+    note_init_time(r.time_to_initialize_ns, 1);
+    publish(x0.nav, x0.bias, P, EstimatorStatus::inertial_only, 0, 0);
     return;
   }
   if (!dead_reckoning_active_) {
@@ -173,6 +218,63 @@ void VisualInertialEstimator::on_imu(const hal::ImuSample& sample) noexcept {
     dead_reckoning_.add(m);
   }
   if (dead_reckoning_publish_phase_++ % kDeadReckoningPublishEvery == 0) publish_dead_reckoning();
+}
+
+void VisualInertialEstimator::reset_on_request(const core::ImuMeasurement& m) {
+  if (started_) {
+    // Carry the last smoothed state forward to this sample (the buffer holds m already), for the
+    // output meanwhile and to place the new start.
+    if (!dead_reckoning_active_) {
+      enter_dead_reckoning();
+    } else {
+      dead_reckoning_.add(m);
+    }
+    reanchor_ = true;
+  } else if (reanchor_) {
+    dead_reckoning_.add(m);  // a second request while re-initialising: go on from where it was
+  }
+  // (Before the first start there is nothing to carry: the initialisers just begin again.)
+  started_ = false;
+  has_pending_ = false;
+  smoother_.reset();
+  initializer_.reset();
+  dynamic_initializer_.reset();
+  t_init_start_ns_ = m.t_ns;
+  reset_count_.fetch_add(1, std::memory_order_relaxed);
+  resets_.fetch_add(1, std::memory_order_relaxed);
+  commanded_resets_.fetch_add(1, std::memory_order_relaxed);
+  if (reanchor_) {
+    publish(dead_reckoning_.state(), dead_reckoning_.bias(), dead_reckoning_.covariance(), EstimatorStatus::initialising,
+            0, 0);
+    dead_reckoning_publish_phase_ = 1;
+  }
+}
+
+void VisualInertialEstimator::place_at_dead_reckoning(core::WindowState& x, core::Matrix15d& P) const {
+  // The rotation Rz about the world's vertical that best turns the new start's attitude onto the
+  // dead-reckoned one: the z twist of M = R_a R_x^T, the angle maximising tr(Rz(psi)^T M), psi =
+  // atan2(M10 - M01, M00 + M11). Not a difference of ZYX Euler yaws atan2(R10, R00): that is the
+  // heading of body x, which the EuRoC-style mounting (body x up) points at the sky, where it is
+  // noise. Rz keeps gravity along -z and the tilt; the body-frame attitude error is unchanged, the
+  // world-frame velocity and position errors rotate: P' = J P J^T, J = diag(I, Rz, Rz, I, I) on
+  // [dphi dv dp bg ba].
+  const core::NavState& a = dead_reckoning_.state();
+  const Eigen::Matrix3d M = a.R_w_i * x.nav.R_w_i.transpose();
+  const double dyaw = std::atan2(M(1, 0) - M(0, 1), M(0, 0) + M(1, 1));
+  const Eigen::Matrix3d Rz = Eigen::AngleAxisd(dyaw, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+  x.nav.R_w_i = Rz * x.nav.R_w_i;
+  x.nav.v_w = Rz * x.nav.v_w;
+  x.nav.p_w = a.p_w;  // the starts put their own origin at their position (p = 0)
+  core::Matrix15d J = core::Matrix15d::Identity();
+  J.block<3, 3>(3, 3) = Rz;
+  J.block<3, 3>(6, 6) = Rz;
+  P = J * P * J.transpose();
+}
+
+void VisualInertialEstimator::note_init_time(std::int64_t ns, std::uint8_t kind) noexcept {
+  if (init_time_ns_.load(std::memory_order_relaxed) >= 0) return;  // a restart, not the first start
+  first_start_.store(kind, std::memory_order_relaxed);
+  init_time_ns_.store(ns, std::memory_order_relaxed);
 }
 
 void VisualInertialEstimator::restart_after_imu_break() {
@@ -207,7 +309,10 @@ void VisualInertialEstimator::on_frame_result(std::int64_t /*t_ns*/, std::size_t
 
 void VisualInertialEstimator::use(const FrontEndResult& r) noexcept {
   frames_seen_.fetch_add(1, std::memory_order_relaxed);
-  if (!started_ && config_.dynamic_init && r.verdict == FrontEndVerdict::tracked && t_first_imu_ns_ >= 0) {
+  // (Not after a requested reset while moving: at a steady speed the alignment observes neither the
+  // velocity nor the scale, and the moving start from the dead-reckoned velocity does better.)
+  const bool moving_at_reset = reanchor_ && dead_reckoning_.state().v_w.norm() > kStillAfterResetMaxSpeedMps;
+  if (!started_ && config_.dynamic_init && !moving_at_reset && r.verdict == FrontEndVerdict::tracked && t_first_imu_ns_ >= 0) {
     // The frame that completes a dynamic start is where the window begins: not added again.
     try_dynamic_start(r.tracked);
     frames_rejected_.fetch_add(1, std::memory_order_relaxed);
@@ -307,6 +412,8 @@ VisualInertialEstimatorCounters VisualInertialEstimator::counters() const noexce
   c.inertial_only_published = inertial_only_published_.load(std::memory_order_relaxed);
   c.imu_saturated = imu_saturated_.load(std::memory_order_relaxed);
   c.imu_breaks = imu_breaks_.load(std::memory_order_relaxed);
+  c.commanded_resets = commanded_resets_.load(std::memory_order_relaxed);
+  c.first_start = first_start_.load(std::memory_order_relaxed);
   c.reprojection_rms_px_mean =
       c.frames_used > 0 ? reprojection_rms_sum_px_.load(std::memory_order_relaxed) / static_cast<double>(c.frames_used) : 0.0;
   c.reprojection_rms_px_recent = reprojection_rms_recent_px_.load(std::memory_order_relaxed);

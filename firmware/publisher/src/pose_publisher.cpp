@@ -5,6 +5,7 @@
 #include <limits>
 #include <span>
 
+#include "vio/firmware/can_inbound.hpp"
 #include "vio/rt/clock.hpp"
 #include "vio/rt/spsc_ring.hpp"
 
@@ -49,7 +50,16 @@ PosePublisher::PosePublisher(rt::LatestValue<StateSnapshot>& state, const core::
       encoder_(can_config),
       propagator_(noise),
       imu_range_(imu_range),
-      buffers_(std::make_unique<Buffers>()) {}
+      buffers_(std::make_unique<Buffers>()),
+      base_id_(can_config.base_id) {}
+
+void PosePublisher::connect_commands(CanCommandQueue& commands, ResetRequestTarget* reset, std::int64_t max_hold_ns,
+                                     const Eigen::Vector3d& forward_i) noexcept {
+  commands_ = &commands;
+  forward_i_ = forward_i.normalized();
+  reset_target_ = reset;
+  max_hold_ns_ = max_hold_ns < 0 ? 0 : max_hold_ns;
+}
 
 PosePublisher::~PosePublisher() = default;
 
@@ -120,19 +130,28 @@ void PosePublisher::on_imu(const hal::ImuSample& sample, std::int64_t read_mono_
   // A clipped sample is no measurement: never claim vision-backed tracking over it.
   const EstimatorStatus status = saturated && status_ == EstimatorStatus::tracking ? EstimatorStatus::inertial_only : status_;
 
+  if (have_state_ && !saturated) propagator_.add(m);
+  // Commands between epochs: their acks go out before this epoch's frames, and a set origin applies
+  // to this epoch already (it is the first one sampled after the command).
+  handle_commands(sample.t_ns);
+
   CanPose pose;
   pose.t_ns = sample.t_ns;
   pose.status = to_can_status(status);
-  pose.reset_counter = reset_counter_;
+  // The world frame moved with every estimator reset and every origin change (mod 256, as on CAN).
+  pose.reset_counter = static_cast<std::uint8_t>(reset_counter_ + origin_changes_);
   pose.tracked_features = tracked_features_;  // of the estimator's newest frame
   pose.inliers = inliers_;
   if (have_state_) {
-    if (!saturated) propagator_.add(m);
     const core::NavState& x = propagator_.state();
-    const Eigen::Quaterniond q(x.R_w_i);
-    pose.p_w_i = {x.p_w.x(), x.p_w.y(), x.p_w.z()};
+    // In the published world frame (identity until the first set origin).
+    const Eigen::Matrix3d R_wp_i = R_wp_w_ * x.R_w_i;
+    const Eigen::Vector3d p_wp = R_wp_w_ * (x.p_w - p0_w_);
+    const Eigen::Vector3d v_wp = R_wp_w_ * x.v_w;
+    const Eigen::Quaterniond q(R_wp_i);
+    pose.p_w_i = {p_wp.x(), p_wp.y(), p_wp.z()};
     pose.q_w_i = {q.x(), q.y(), q.z(), q.w()};
-    pose.v_w_mps = {x.v_w.x(), x.v_w.y(), x.v_w.z()};
+    pose.v_w_mps = {v_wp.x(), v_wp.y(), v_wp.z()};
     const Eigen::Vector3d omega = m.gyro_rps - propagator_.bias().gyro_rps;
     pose.omega_i_rps = {omega.x(), omega.y(), omega.z()};
     const core::Matrix15d& P = propagator_.covariance();
@@ -140,10 +159,12 @@ void PosePublisher::on_imu(const hal::ImuSample& sample, std::int64_t read_mono_
     for (int r = 0; r < 3; ++r) {
       for (int c = 0; c < 3; ++c) p3[static_cast<std::size_t>(r * 3 + c)] = P(6 + r, 6 + c);  // [dphi dv dp ...]
     }
+    // (A rotation of the world frame, R P R^T, leaves the eigenvalues of the position covariance as
+    // they are: the estimator's frame serves.)
     pose.position_sigma_m = largest_sigma_3x3(p3);
     // The attitude error dphi is in the body frame (R <- R Exp(dphi)); yaw and roll/pitch are about
-    // world axes, so rotate its covariance: Cov_w = R Cov_phi R^T.
-    const Eigen::Matrix3d cov_att_w = x.R_w_i * P.topLeftCorner<3, 3>() * x.R_w_i.transpose();
+    // world axes (the published ones), so rotate its covariance: Cov_w = R Cov_phi R^T.
+    const Eigen::Matrix3d cov_att_w = R_wp_i * P.topLeftCorner<3, 3>() * R_wp_i.transpose();
     pose.yaw_sigma_rad = std::sqrt(std::max(0.0, cov_att_w(2, 2)));
     pose.roll_pitch_sigma_rad = std::sqrt(std::max(0.0, std::max(cov_att_w(0, 0), cov_att_w(1, 1))));
     pose.imu_only = status != EstimatorStatus::tracking;
@@ -158,12 +179,7 @@ void PosePublisher::on_imu(const hal::ImuSample& sample, std::int64_t read_mono_
   const std::size_t n = encoder_.encode(pose, std::span<hal::CanFrame, PoseCanEncoder::max_frames_per_epoch>(b.frames));
   if (bus_ != nullptr) {
     for (std::size_t k = 0; k < n; ++k) {
-      hal::IoStatus st = bus_->send(b.frames[k]);
-      for (int retry = 0; wait_for_bus_ && st == hal::IoStatus::would_block && retry < kMaxBusRetries; ++retry) {
-        rt::sleep_for_ns(kBusRetryNs);
-        st = bus_->send(b.frames[k]);
-      }
-      if (st == hal::IoStatus::ok) {
+      if (send_frame(b.frames[k])) {
         can_out_.fetch_add(1, std::memory_order_relaxed);
       } else {
         can_failed_.fetch_add(1, std::memory_order_relaxed);
@@ -175,9 +191,81 @@ void PosePublisher::on_imu(const hal::ImuSample& sample, std::int64_t read_mono_
   by_status_[static_cast<std::size_t>(status)].fetch_add(1, std::memory_order_relaxed);
   if (have_state_) {
     poses_.fetch_add(1, std::memory_order_relaxed);
-    if (!b.poses.try_push(PublishedPose{pose.t_ns, pose.p_w_i, pose.q_w_i, status})) {
+    if (!b.poses.try_push(PublishedPose{pose.t_ns, pose.p_w_i, pose.q_w_i, status, pose.reset_counter})) {
       not_queued_.fetch_add(1, std::memory_order_relaxed);
     }
+  }
+}
+
+bool PosePublisher::send_frame(const hal::CanFrame& f) noexcept {
+  hal::IoStatus st = bus_->send(f);
+  for (int retry = 0; wait_for_bus_ && st == hal::IoStatus::would_block && retry < kMaxBusRetries; ++retry) {
+    rt::sleep_for_ns(kBusRetryNs);
+    st = bus_->send(f);
+  }
+  return st == hal::IoStatus::ok;
+}
+
+void PosePublisher::handle_commands(std::int64_t t_ns) noexcept {
+  if (commands_ == nullptr) return;
+  while (const CanCommand* c = commands_->front()) {
+    // Not before the first epoch sampled after the reception (the same epoch whatever the thread
+    // timing, in a replay), unless the stamp is implausibly far ahead of the IMU's clock.
+    if (c->t_ns >= t_ns && c->t_ns - t_ns <= max_hold_ns_) break;
+    const CanCommand cmd = *c;
+    commands_->pop();
+    const vio_can_command_result result = execute(cmd);
+    if (bus_ != nullptr && send_frame(make_command_ack(base_id_, cmd.command, cmd.token, result))) {
+      acks_sent_.fetch_add(1, std::memory_order_relaxed);
+    } else {
+      acks_failed_.fetch_add(1, std::memory_order_relaxed);
+    }
+  }
+}
+
+vio_can_command_result PosePublisher::execute(const CanCommand& c) noexcept {
+  if (c.malformed) {
+    cmd_malformed_.fetch_add(1, std::memory_order_relaxed);
+    return VIO_CAN_RESULT_MALFORMED;
+  }
+  switch (c.command) {
+    case VIO_CAN_COMMAND_RESET:
+      if (reset_target_ != nullptr && reset_target_->request_reset(c.t_ns)) {
+        cmd_accepted_.fetch_add(1, std::memory_order_relaxed);
+        return VIO_CAN_RESULT_ACCEPTED;
+      }
+      cmd_rejected_.fetch_add(1, std::memory_order_relaxed);
+      return VIO_CAN_RESULT_REJECTED;
+    case VIO_CAN_COMMAND_SET_ORIGIN: {
+      if (!have_state_ || status_ == EstimatorStatus::initialising || status_ == EstimatorStatus::lost) {
+        cmd_rejected_.fetch_add(1, std::memory_order_relaxed);
+        return VIO_CAN_RESULT_REJECTED;
+      }
+      // The new origin is the current position and heading. Composed with the previous origin,
+      // Rz(-(yaw - yaw_old)) Rz(-yaw_old) (p - p_old - R_old^T p') collapses to Rz(-yaw) (p - p):
+      // the estimator-frame pose itself, whatever origins came before. Heading: the direction of the
+      // vehicle's forward axis projected on the ground. Not the ZYX Euler yaw atan2(R10, R00), which
+      // is that of body x: with the EuRoC-style mounting (body x up, z forward) body x is vertical
+      // and its ground direction is noise. Should the forward axis itself be near vertical (a
+      // misconfiguration, or a robot on a steep ramp), the most horizontal body axis stands in.
+      const core::NavState& x = propagator_.state();
+      Eigen::Vector3d f = x.R_w_i * forward_i_;
+      if (f.head<2>().norm() < 0.3) {
+        Eigen::Index k = 0;
+        x.R_w_i.topRows<2>().colwise().norm().maxCoeff(&k);
+        f = x.R_w_i.col(k);
+      }
+      const double yaw = std::atan2(f.y(), f.x());
+      R_wp_w_ = Eigen::AngleAxisd(-yaw, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+      p0_w_ = x.p_w;
+      ++origin_changes_;
+      origins_.fetch_add(1, std::memory_order_relaxed);
+      cmd_accepted_.fetch_add(1, std::memory_order_relaxed);
+      return VIO_CAN_RESULT_ACCEPTED;
+    }
+    default:
+      cmd_unknown_.fetch_add(1, std::memory_order_relaxed);
+      return VIO_CAN_RESULT_UNKNOWN_COMMAND;
   }
 }
 
@@ -192,6 +280,13 @@ PosePublisherStats PosePublisher::stats() const noexcept {
   s.poses_not_queued = not_queued_.load(std::memory_order_relaxed);
   s.state_resets = resets_.load(std::memory_order_relaxed);
   for (std::size_t k = 0; k < 4; ++k) s.epochs_by_status[k] = by_status_[k].load(std::memory_order_relaxed);
+  s.commands_accepted = cmd_accepted_.load(std::memory_order_relaxed);
+  s.commands_rejected = cmd_rejected_.load(std::memory_order_relaxed);
+  s.commands_unknown = cmd_unknown_.load(std::memory_order_relaxed);
+  s.commands_malformed = cmd_malformed_.load(std::memory_order_relaxed);
+  s.acks_sent = acks_sent_.load(std::memory_order_relaxed);
+  s.acks_failed = acks_failed_.load(std::memory_order_relaxed);
+  s.origin_changes = origins_.load(std::memory_order_relaxed);
   return s;
 }
 

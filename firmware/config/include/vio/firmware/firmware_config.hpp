@@ -102,8 +102,8 @@ struct CanConfig {
   std::uint32_t base_id = 0x300;            // 11-bit; at most 0x7DD (base + 0x22 fits)
   double pose_rate_hz = 200.0;              // State, PositionX/Y/Z, Orientation (and PoseFD)
   double twist_rate_hz = 50.0;              // Velocity, AngularRate; 0 = never
-  bool commands = true;                     // accept VIO_Command (reset, set origin)
-  bool wheel_speed = false;                 // use VIO_WheelSpeed as an estimator input
+  bool commands = true;                     // accept VIO_Command (reset, set origin), answer VIO_CommandAck
+  bool wheel_speed = false;                 // receive VIO_WheelSpeed (counted, to the wheel-speed observer)
 };
 
 struct LoggingConfig {

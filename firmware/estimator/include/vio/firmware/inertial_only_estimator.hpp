@@ -22,6 +22,11 @@ class InertialOnlyEstimator final : public SampleSink {
   void on_imu(const hal::ImuSample& sample) noexcept override;
   void on_frame(const hal::Frame& frame) noexcept override;
 
+  // A VIO_Command reset is refused (false: the ack says rejected): this stage has no window to drop
+  // and no way to place a new start at the current pose, and re-running the static start would
+  // move the frame to the origin.
+  bool request_reset(std::int64_t /*after_t_ns*/ = 0) noexcept { return false; }
+
   // Any thread. Time from the first IMU sample to the initial state, or -1 while not initialised.
   double init_time_s() const noexcept;
   std::uint64_t frames_seen() const noexcept { return frames_.load(std::memory_order_relaxed); }

@@ -21,7 +21,17 @@
 //      samples: readings at the full scale of imu_range are not measurements and are left out, which
 //      makes a hole), dead-reckons across it and restarts the smoother at the first frame after it
 //      from the dead-reckoned pose with the priors of a moving start (velocity and tilt are what the
-//      hole corrupted), counted as a reset.
+//      hole corrupted), counted as a reset,
+//   6. on request (request_reset(), e.g. a VIO_Command reset from CAN) drops the window and starts
+//      again as at power-on: a static start when still; when the robot was moving at the reset
+//      (dead-reckoned speed above 0.2 m/s: a still IMU window is then a constant velocity, and
+//      at a steady speed neither the alignment of the dynamic start nor one camera observes the
+//      speed) a moving start at the first still window, or else after moving_start_after_s counted
+//      from the request, with the dead-reckoned velocity and biases as its prior means. Meanwhile
+//      it dead-reckons the last state and publishes it as initialising; the new start is placed at
+//      the dead-reckoned position and yaw, so the output frame stays continuous (as after the
+//      automatic restarts). Counted in reset_count() / counters().resets like the automatic
+//      restarts, and in counters().commanded_resets on its own.
 // Front end and smoother allocate up front; OpenCV's calls inside the front end still allocate
 // (measured in tests/vio_core/frontend_alloc_test), the smoother does not.
 #include <atomic>
@@ -83,6 +93,8 @@ struct VisualInertialEstimatorCounters {
   std::uint64_t inertial_only_published = 0;
   std::uint64_t imu_saturated = 0;        // samples left out at full scale
   std::uint64_t imu_breaks = 0;           // restarts after a hole in the IMU record
+  std::uint64_t commanded_resets = 0;     // request_reset() acted on (also counted in resets)
+  std::uint8_t first_start = 0;           // the start after power-on: 0 none yet, 1 static, 2 moving, 3 dynamic
   // Reprojection error after each solve (SmootherUpdate::reprojection_rms_px): its mean over the used
   // frames and its recent level (an exponential average over about 5 s of frames).
   double reprojection_rms_px_mean = 0.0;
@@ -112,7 +124,21 @@ class VisualInertialEstimator final : public SampleSink {
     return front_end_;
   }
 
-  // Any thread.
+  // Any thread: asks for a reset (item 6 above), acted on by the estimator thread at its first IMU
+  // sample later than after_t_ns (the command's reception time, on the IMU's clock), so that in a
+  // replay the reset lands on the same sample every run as long as the estimator has not passed that
+  // time yet (it usually runs behind the IMU); a sample already later acts at once, and so does one
+  // more than 10 s earlier (a stamp not on the IMU's clock). Requests before it acts are one (the
+  // earliest time counts). Always taken (true).
+  bool request_reset(std::int64_t after_t_ns = INT64_MIN) noexcept {
+    std::int64_t cur = reset_after_ns_.load(std::memory_order_relaxed);
+    while (after_t_ns < cur &&
+           !reset_after_ns_.compare_exchange_weak(cur, after_t_ns, std::memory_order_release, std::memory_order_relaxed)) {
+    }
+    return true;
+  }
+
+  // Any thread. init_time_s is that of the first start after power-on.
   double init_time_s() const noexcept;
   std::uint8_t reset_count() const noexcept { return reset_count_.load(std::memory_order_relaxed); }
   VisualInertialEstimatorCounters counters() const noexcept;
@@ -132,6 +158,11 @@ class VisualInertialEstimator final : public SampleSink {
   void restart_after_imu_break();
   bool diverged(const core::WindowState& x) const;
   void start_moving(const core::ImuMeasurement& m);
+  void reset_on_request(const core::ImuMeasurement& m);
+  // After a requested reset: the start x (and its covariance P) rotated about the vertical and moved
+  // so that its position and yaw are those dead reckoning has reached.
+  void place_at_dead_reckoning(core::WindowState& x, core::Matrix15d& P) const;
+  void note_init_time(std::int64_t ns, std::uint8_t kind) noexcept;  // kind as counters().first_start
   void try_dynamic_start(const core::TrackedFrame& tracked);
   void enter_dead_reckoning();
   void publish_time_offset();
@@ -158,6 +189,8 @@ class VisualInertialEstimator final : public SampleSink {
   std::int64_t t_last_frame_state_ns_ = 0;  // IMU-clock time of the last smoothed frame
   std::int64_t t_last_imu_ns_ = 0;
   std::int64_t t_first_imu_ns_ = -1;
+  std::int64_t t_init_start_ns_ = -1;  // first IMU sample since power-on or the last requested reset
+  bool reanchor_ = false;              // re-initialising after a requested reset: place the start
   int dead_reckoning_publish_phase_ = 0;
   core::TrackedFrame pending_;  // a frame waiting for the IMU to reach its time
   std::int64_t pending_t_imu_ns_ = 0;
@@ -166,6 +199,9 @@ class VisualInertialEstimator final : public SampleSink {
   std::atomic<std::int64_t> init_time_ns_{-1};
   std::atomic<std::int64_t> td_ns_{0}, td_sigma_ns_{0};  // the smoother's, after each frame
   std::atomic<std::uint8_t> reset_count_{0};
+  std::atomic<std::int64_t> reset_after_ns_{INT64_MAX};  // INT64_MAX: no request
+  std::atomic<std::uint64_t> commanded_resets_{0};
+  std::atomic<std::uint8_t> first_start_{0};
   std::atomic<std::uint64_t> frames_seen_{0}, frames_used_{0}, frames_rejected_{0}, keyframes_{0}, resets_{0},
       inertial_only_published_{0}, moving_starts_{0}, dynamic_starts_{0}, dynamic_init_attempts_{0}, frames_frozen_{0},
       imu_saturated_{0}, imu_breaks_{0};
