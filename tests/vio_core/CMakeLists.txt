@@ -62,3 +62,7 @@ vio_add_test(smoother_alloc_test LABELS unit SOURCES smoother_alloc_test.cpp
 vio_add_test(visual_inertial_init_test LABELS unit SOURCES visual_inertial_init_test.cpp
   LIBS vio::core_estimator vio::rt_alloc_guard)
 vio_add_test(frontend_frozen_frame_test LABELS unit SOURCES frontend_frozen_frame_test.cpp LIBS vio::core_frontend)
+# The wheel-speed factor: its buffer, and the monocular smoother on a wheeled robot with and without it.
+vio_add_test(wheel_speed_buffer_test LABELS unit SOURCES wheel_speed_buffer_test.cpp LIBS vio::core_estimator)
+vio_add_test(smoother_wheel_speed_test LABELS unit SOURCES smoother_wheel_speed_test.cpp LIBS vio::core_estimator
+  TIMEOUT 900)

@@ -1,7 +1,9 @@
 // Numerical-Jacobian checks of every residual of the smoother, and the marginalisation prior against
 // marginalising a dense Gaussian.
 #include <cmath>
+#include <limits>
 #include <random>
+#include <string>
 
 #include <Eigen/Cholesky>
 #include <Eigen/Geometry>
@@ -11,6 +13,7 @@
 #include "vio/core/estimator/inverse_depth_reprojection.hpp"
 #include "vio/core/estimator/marginalization_prior.hpp"
 #include "vio/core/estimator/non_holonomic_factor.hpp"
+#include "vio/core/estimator/wheel_speed_factor.hpp"
 #include "vio/core/estimator/window_state.hpp"
 #include "vio/core/imu/so3.hpp"
 
@@ -264,6 +267,83 @@ TEST(NonHolonomicFactor, ResidualAndJacobians) {
   bad = c;
   bad.sigma_mps = 0.0;
   EXPECT_STRNE(non_holonomic_config_error(bad), "");
+}
+
+TEST(WheelSpeedFactor, ResidualAndJacobians) {
+  // The sim's mounting as above (body x up, y right, z forward), the axle 0.3 m behind and 0.2 m
+  // below the IMU; the non-holonomic factor itself is off (the wheel speed uses only its geometry).
+  NonHolonomicConfig g;
+  g.forward_i = Eigen::Vector3d::UnitZ();
+  g.up_i = Eigen::Vector3d::UnitX();
+  g.p_i_v_m = Eigen::Vector3d(-0.2, 0.0, -0.3);
+  WheelSpeedConfig c;
+  c.enabled = true;
+  c.sigma_mps = 0.04;
+  c.scale = 1.1;
+  ASSERT_STREQ(wheel_speed_config_error(c, g), "");
+  std::mt19937 rng(17);
+  const WindowState x = random_state(rng, 0);
+  const Eigen::Vector3d gyro(0.1, -0.3, 0.2);
+  const double speed = 0.8;
+  WheelSpeedLinearization lin;
+  linearize_wheel_speed_factor(c, g, x, gyro, speed, lin);
+  EXPECT_GT(lin.d_state.norm(), 1.0) << "a Jacobian to check";
+  const double eps = 1e-6;
+  for (int k = 0; k < kStateDim; ++k) {
+    Vector15d d = Vector15d::Zero();
+    d[k] = eps;
+    WindowState a = x, b = x;
+    state_plus(a, d);
+    state_plus(b, -d);
+    WheelSpeedLinearization la, lb;
+    linearize_wheel_speed_factor(c, g, a, gyro, speed, la, false);
+    linearize_wheel_speed_factor(c, g, b, gyro, speed, lb, false);
+    EXPECT_NEAR((la.residual - lb.residual) / (2 * eps), lin.d_state[k], 1e-6) << "column " << k;
+  }
+  // Driving forward at 1 m/s at the axle while turning at 0.5 rad/s: the IMU's own forward speed
+  // differs (lever arm), the axle's is what the wheels report, times the calibration's scale.
+  WindowState drive;
+  drive.nav.R_w_i = Eigen::Matrix3d::Identity();
+  const Eigen::Vector3d w(0.5, 0.0, 0.0);  // yaw rate about up (body x)
+  drive.nav.v_w = 1.0 * g.forward_i - w.cross(g.p_i_v_m);
+  EXPECT_LT(linearize_wheel_speed_factor(c, g, drive, w, 1.0 / c.scale, lin, false), 1e-20);
+  EXPECT_NEAR(lin.residual, 0.0, 1e-12);
+  linearize_wheel_speed_factor(c, g, drive, w, 0.9 / c.scale, lin, false);
+  EXPECT_NEAR(lin.residual, 0.1 / c.sigma_mps, 1e-9) << "faster than the wheels say: positive residual";
+  // The non-holonomic rows at the same state are zero: the two factors measure one axle velocity.
+  NonHolonomicConfig nhc = g;
+  nhc.enabled = true;
+  NonHolonomicLinearization nl;
+  EXPECT_LT(linearize_non_holonomic_factor(nhc, drive, w, nl, false), 1e-20);
+}
+
+TEST(WheelSpeedFactor, ConfigurationErrorsNameTheField) {
+  const NonHolonomicConfig g;
+  WheelSpeedConfig c;
+  c.sigma_mps = -1.0;
+  EXPECT_STREQ(wheel_speed_config_error(c, g), "") << "disabled: not checked";
+  c.enabled = true;
+  EXPECT_NE(std::string(wheel_speed_config_error(c, g)).find("sigma_mps"), std::string::npos);
+  c = WheelSpeedConfig{};
+  c.enabled = true;
+  c.max_gap_s = 0.0;
+  EXPECT_NE(std::string(wheel_speed_config_error(c, g)).find("max_gap_s"), std::string::npos);
+  c.max_gap_s = std::nan("");
+  EXPECT_NE(std::string(wheel_speed_config_error(c, g)).find("max_gap_s"), std::string::npos);
+  c = WheelSpeedConfig{};
+  c.enabled = true;
+  c.scale = std::numeric_limits<double>::infinity();
+  EXPECT_NE(std::string(wheel_speed_config_error(c, g)).find("scale"), std::string::npos);
+  c.scale = 0.0;
+  EXPECT_NE(std::string(wheel_speed_config_error(c, g)).find("scale"), std::string::npos);
+  c.scale = 1.0;
+  NonHolonomicConfig bad = g;
+  bad.forward_i = Eigen::Vector3d(1.0, 1.0, 0.0);
+  EXPECT_NE(std::string(wheel_speed_config_error(c, bad)).find("forward_i"), std::string::npos);
+  bad = g;
+  bad.p_i_v_m.x() = std::nan("");
+  EXPECT_NE(std::string(wheel_speed_config_error(c, bad)).find("p_i_v_m"), std::string::npos);
+  EXPECT_STREQ(wheel_speed_config_error(c, g), "");
 }
 
 // A random Gaussian in information form: H = M M^T + I (positive definite), b ~ N(0, 1).

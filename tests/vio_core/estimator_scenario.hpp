@@ -4,8 +4,11 @@
 // constant biases, and a forward-looking pinhole camera whose "front end" is exact projection plus
 // Gaussian pixel noise (ids start when a point enters the view and end when it leaves, as a KLT
 // tracker's do). Everything is deterministic for a seed.
+// With ScenarioOptions::ground_vehicle the body is a wheeled robot on a flat floor instead
+// (ground_vehicle_path.hpp), with the same walls, IMU and camera.
 #include <cmath>
 #include <cstdint>
+#include <optional>
 #include <random>
 #include <vector>
 
@@ -19,6 +22,7 @@
 #include "vio/core/imu/imu_measurement.hpp"
 #include "vio/core/imu/nav_state.hpp"
 #include "vio/core/imu/so3.hpp"
+#include "ground_vehicle_path.hpp"
 
 namespace vio::core::test {
 
@@ -36,11 +40,16 @@ struct ScenarioOptions {
   unsigned seed = 7;
   // Camera stamps are late by -td: a frame taken at t is stamped t - td (t_imu = t_cam + td).
   double camera_time_offset_s = 0.0;
+  // A wheeled robot driving a stadium on the floor instead of the circle above (radius_m, omega_rps
+  // unused); times must lie in [0, ground.duration_s].
+  bool ground_vehicle = false;
+  GroundVehiclePathOptions ground;
 };
 
 class Scenario {
  public:
   explicit Scenario(const ScenarioOptions& o = {}) : o_(o), rng_(o.seed) {
+    if (o.ground_vehicle) ground_.emplace(o.ground);
     cam0_.name = "cam0";
     cam0_.model = CameraModelType::kPinhole;
     cam0_.width_px = 640;
@@ -74,20 +83,26 @@ class Scenario {
   const CameraCalibration& cam1() const { return cam1_; }
   const ImuNoise& noise() const { return noise_; }
   const ScenarioOptions& options() const { return o_; }
+  // The ground vehicle's path (ground_vehicle only).
+  const GroundVehiclePath& ground() const { return *ground_; }
 
   Eigen::Vector3d position(double t) const {
+    if (ground_) return ground_->position(t);
     const double w = o_.omega_rps;
     return {o_.radius_m * std::cos(w * t), o_.radius_m * std::sin(w * t), 1.0 + 0.3 * std::sin(1.3 * t)};
   }
   Eigen::Vector3d velocity(double t) const {
+    if (ground_) return ground_->velocity(t);
     const double w = o_.omega_rps;
     return {-o_.radius_m * w * std::sin(w * t), o_.radius_m * w * std::cos(w * t), 0.39 * std::cos(1.3 * t)};
   }
   Eigen::Vector3d acceleration(double t) const {
+    if (ground_) return ground_->acceleration(t);
     const double w = o_.omega_rps;
     return {-o_.radius_m * w * w * std::cos(w * t), -o_.radius_m * w * w * std::sin(w * t), -0.507 * std::sin(1.3 * t)};
   }
   Eigen::Matrix3d rotation(double t) const {
+    if (ground_) return ground_->rotation(t);
     const double yaw = o_.omega_rps * t + M_PI / 2.0;
     return (Eigen::AngleAxisd(yaw, Eigen::Vector3d::UnitZ()) * Eigen::AngleAxisd(0.1 * std::sin(0.9 * t), Eigen::Vector3d::UnitY()) *
             Eigen::AngleAxisd(0.08 * std::sin(1.7 * t), Eigen::Vector3d::UnitX()))
@@ -177,6 +192,7 @@ class Scenario {
   }
 
   ScenarioOptions o_;
+  std::optional<GroundVehiclePath> ground_;
   std::mt19937 rng_;
   std::normal_distribution<double> gauss_{0.0, 1.0};
   CameraCalibration cam0_, cam1_;

@@ -5,6 +5,8 @@ add_library(vio_core_estimator
   src/window_state.cpp
   src/imu_factor.cpp
   src/non_holonomic_factor.cpp
+  src/wheel_speed_factor.cpp
+  src/wheel_speed_buffer.cpp
   src/inverse_depth_reprojection.cpp
   src/imu_sample_buffer.cpp
   src/marginalization_prior.cpp

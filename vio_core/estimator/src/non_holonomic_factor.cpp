@@ -19,20 +19,32 @@ const char* non_holonomic_config_error(const NonHolonomicConfig& c) {
   return "";
 }
 
+void axle_velocity(const NonHolonomicConfig& c, const WindowState& x, const Eigen::Vector3d& gyro_rps, AxleVelocity& out,
+                   bool want_jacobians) {
+  const Eigen::Vector3d v_i = x.nav.R_w_i.transpose() * x.nav.v_w;
+  const Eigen::Vector3d w = gyro_rps - x.bias.gyro_rps;
+  out.v_i = v_i + w.cross(c.p_i_v_m);
+  if (want_jacobians) {
+    out.d_rot = hat(v_i);
+    out.d_vel = x.nav.R_w_i.transpose();
+    out.d_bg = hat(c.p_i_v_m);
+  }
+}
+
 double linearize_non_holonomic_factor(const NonHolonomicConfig& c, const WindowState& x, const Eigen::Vector3d& gyro_rps,
                                       NonHolonomicLinearization& out, bool want_jacobians) {
   const Eigen::Vector3d left = c.up_i.cross(c.forward_i);
   Eigen::Matrix<double, 2, 3> A;
   A.row(0) = left.transpose() / c.sigma_mps;
   A.row(1) = c.up_i.transpose() / c.sigma_mps;
-  const Eigen::Vector3d v_i = x.nav.R_w_i.transpose() * x.nav.v_w;
-  const Eigen::Vector3d w = gyro_rps - x.bias.gyro_rps;
-  out.residual = A * (v_i + w.cross(c.p_i_v_m));
+  AxleVelocity v;
+  axle_velocity(c, x, gyro_rps, v, want_jacobians);
+  out.residual = A * v.v_i;
   if (want_jacobians) {
     out.d_state.setZero();
-    out.d_state.block<2, 3>(0, kRot) = A * hat(v_i);
-    out.d_state.block<2, 3>(0, kVel) = A * x.nav.R_w_i.transpose();
-    out.d_state.block<2, 3>(0, kBg) = A * hat(c.p_i_v_m);
+    out.d_state.block<2, 3>(0, kRot) = A * v.d_rot;
+    out.d_state.block<2, 3>(0, kVel) = A * v.d_vel;
+    out.d_state.block<2, 3>(0, kBg) = A * v.d_bg;
   }
   return out.residual.squaredNorm();
 }

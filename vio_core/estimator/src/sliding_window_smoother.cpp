@@ -83,6 +83,9 @@ SlidingWindowSmoother::SlidingWindowSmoother(const SmootherConfig& config, const
       stereo_(cam1 != nullptr),
       estimate_td_(config.estimate_time_offset),
       imu_(static_cast<std::size_t>(noise.rate_hz > 0.0 ? 60.0 * noise.rate_hz : 12000.0)),
+      // Validated below (a non-finite gap is refused before the buffer is used).
+      wheel_(config.wheel_speed.enabled ? kWheelSpeedCapacity : 1,
+             std::isfinite(config.wheel_speed.max_gap_s) ? std::llround(config.wheel_speed.max_gap_s * 1e9) : 0),
       prior_(kMaxWindowFrames, config.estimate_time_offset ? 1 : 0) {
   auto bad = [](const std::string& what) { throw std::invalid_argument("SlidingWindowSmoother: " + what); };
   if (config.window_keyframes < 2 || config.window_keyframes + 1 > kMaxWindowFrames) {
@@ -97,6 +100,9 @@ SlidingWindowSmoother::SlidingWindowSmoother(const SmootherConfig& config, const
   if (config.min_observations < 2) bad("min_observations must be >= 2");
   if (config.estimate_time_offset && !(config.time_offset_sigma_s > 0.0)) bad("time_offset_sigma_s must be > 0");
   if (const std::string e = non_holonomic_config_error(config.non_holonomic); !e.empty()) bad("non_holonomic: " + e);
+  if (const std::string e = wheel_speed_config_error(config.wheel_speed, config.non_holonomic); !e.empty()) {
+    bad("wheel_speed: " + e);
+  }
   // Accepted by the configuration for forward compatibility; refused rather than ignored.
   if (config.estimate_extrinsics) bad("estimate_extrinsics: online extrinsic refinement is not in this build");
   if (!(noise.gyro_noise_density > 0.0 && noise.accel_noise_density > 0.0 && noise.gyro_random_walk > 0.0 &&
@@ -141,8 +147,13 @@ bool SlidingWindowSmoother::add_imu(const ImuMeasurement& m) {
   return imu_.push(m);
 }
 
+bool SlidingWindowSmoother::add_wheel_speed(const WheelSpeedMeasurement& m) {
+  if (!config_.wheel_speed.enabled) return false;
+  return wheel_.push(m);
+}
+
 bool SlidingWindowSmoother::initialize(const WindowState& x0, const Matrix15d& covariance) {
-  reset();
+  clear_window();
   // The time offset starts from the current estimate with the configured uncertainty (after a
   // restart too: what the old window knew about it is not carried over).
   td_sigma_s_ = estimate_td_ ? config_.time_offset_sigma_s : 0.0;
@@ -157,6 +168,11 @@ bool SlidingWindowSmoother::initialize(const WindowState& x0, const Matrix15d& c
 }
 
 void SlidingWindowSmoother::reset() {
+  clear_window();
+  wheel_.clear();
+}
+
+void SlidingWindowSmoother::clear_window() {
   frames_ = 0;
   landmark_count_ = 0;
   prior_.clear();
@@ -191,8 +207,8 @@ Vector6d SlidingWindowSmoother::camera_time_rate(int k) const {
 
 void SlidingWindowSmoother::store_frame_gyro(int k) {
   // The gyro sample at or before the frame's time: the rate the camera-time pose turns with, and the
-  // rate of the non-holonomic factor's lever arm.
-  if (!estimate_td_ && !config_.non_holonomic.enabled) return;
+  // rate of the non-holonomic and wheel-speed factors' lever arm.
+  if (!estimate_td_ && !config_.non_holonomic.enabled && !config_.wheel_speed.enabled) return;
   Eigen::Vector3d& g = frame_gyro_rps_[static_cast<std::size_t>(k)];
   g.setZero();
   bool first = true;
@@ -210,6 +226,21 @@ double SlidingWindowSmoother::non_holonomic_terms(int k, bool jacobians) {
     const int r = kStateDim * k;
     H_fixed_.block<kStateDim, kStateDim>(r, r).noalias() += nhc_lin_.d_state.transpose() * nhc_lin_.d_state;
     b_fixed_.segment<kStateDim>(r).noalias() += nhc_lin_.d_state.transpose() * nhc_lin_.residual;
+  }
+  return 0.5 * sq;
+}
+
+double SlidingWindowSmoother::wheel_speed_terms(int k, bool jacobians) {
+  if (!config_.wheel_speed.enabled) return 0.0;
+  const WindowState& x = states_[static_cast<std::size_t>(k)];
+  double speed_mps = 0.0;
+  if (!wheel_.speed_at(x.nav.t_ns, speed_mps)) return 0.0;
+  const double sq = linearize_wheel_speed_factor(config_.wheel_speed, config_.non_holonomic, x,
+                                                 frame_gyro_rps_[static_cast<std::size_t>(k)], speed_mps, wheel_lin_, jacobians);
+  if (jacobians) {
+    const int r = kStateDim * k;
+    H_fixed_.block<kStateDim, kStateDim>(r, r).noalias() += wheel_lin_.d_state.transpose() * wheel_lin_.d_state;
+    b_fixed_.segment<kStateDim>(r).noalias() += wheel_lin_.d_state.transpose() * wheel_lin_.residual;
   }
   return 0.5 * sq;
 }
@@ -250,6 +281,12 @@ SmootherUpdate SlidingWindowSmoother::add_frame(const TrackedFrame& frame) {
   u.keyframe = decide_keyframe(frame);
   keyframe_[static_cast<std::size_t>(frames_ - 1)] = u.keyframe ? 1 : 0;
   triangulate_inactive(u);
+  if (config_.wheel_speed.enabled) {
+    double speed_mps = 0.0;
+    for (int k = 0; k < frames_; ++k) {
+      if (wheel_.speed_at(states_[static_cast<std::size_t>(k)].nav.t_ns, speed_mps)) ++u.wheel_speed_states;
+    }
+  }
   optimize(u);
   linearization_current_ = true;
   remove_outliers(u);
@@ -526,8 +563,9 @@ double SlidingWindowSmoother::linearize(Scope scope) {
     b_fixed_.segment<kStateDim>(i0).noalias() += Jti_O * imu_lin_.residual;
     b_fixed_.segment<kStateDim>(j0).noalias() += Jtj_O * imu_lin_.residual;
   }
-  const int last_nhc = scope == Scope::kOldestFrame ? 0 : frames_ - 1;
-  for (int k = 0; k <= last_nhc; ++k) cost += non_holonomic_terms(k, true);
+  // Single-state factors; marginalisation takes frame 0's into the prior.
+  const int last_single = scope == Scope::kOldestFrame ? 0 : frames_ - 1;
+  for (int k = 0; k <= last_single; ++k) cost += non_holonomic_terms(k, true) + wheel_speed_terms(k, true);
   linearized_count_ = 0;
   for (int l = 0; l < landmark_count_; ++l) {
     const Landmark& lm = landmarks_[static_cast<std::size_t>(l)];
@@ -629,7 +667,7 @@ double SlidingWindowSmoother::evaluate_cost() {
                                        states_[static_cast<std::size_t>(k - 1)], states_[static_cast<std::size_t>(k)], imu_lin_,
                                        false);
   }
-  for (int k = 0; k < frames_; ++k) cost += non_holonomic_terms(k, false);
+  for (int k = 0; k < frames_; ++k) cost += non_holonomic_terms(k, false) + wheel_speed_terms(k, false);
   for (int l = 0; l < landmark_count_; ++l) {
     if (landmarks_[static_cast<std::size_t>(l)].active) cost += landmark_terms(l, false);
   }

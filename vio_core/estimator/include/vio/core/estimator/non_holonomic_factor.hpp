@@ -17,6 +17,17 @@
 
 namespace vio::core {
 
+// The velocity of the point at c.p_i_v_m in the body frame, v_p above, and its Jacobian blocks on the
+// window-state tangent (the only non-zero ones): the lever-arm kinematics this factor and the
+// wheel-speed factor (wheel_speed_factor.hpp) share.
+struct AxleVelocity {
+  Eigen::Vector3d v_i = Eigen::Vector3d::Zero();
+  Eigen::Matrix3d d_rot = Eigen::Matrix3d::Zero();  // d v_p / d dphi
+  Eigen::Matrix3d d_vel = Eigen::Matrix3d::Zero();  // d v_p / d dv
+  Eigen::Matrix3d d_bg = Eigen::Matrix3d::Zero();   // d v_p / d dbg
+};
+void axle_velocity(const NonHolonomicConfig& c, const WindowState& x, const Eigen::Vector3d& gyro_rps, AxleVelocity& out,
+                   bool want_jacobians = true);
 
 struct NonHolonomicLinearization {
   Eigen::Vector2d residual = Eigen::Vector2d::Zero();  // whitened

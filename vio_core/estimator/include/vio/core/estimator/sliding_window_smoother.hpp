@@ -9,6 +9,8 @@
 //     + sum_l sum_obs 1/2 huber(|r_reproj(x_host, x_obs, rho_l)|^2 / sigma^2)   (inverse_depth_reprojection.hpp)
 //     + E_prior(x)                                                 (marginalization_prior.hpp)
 //     + sum_k 1/2 |r_nhc(x_k)|^2   (optional: a wheeled robot's axle, non_holonomic_factor.hpp)
+//     + sum_k 1/2 r_wheel(x_k)^2   (optional: its wheel speed, wheel_speed_factor.hpp; for the states
+//                                   whose time the buffered wheel speeds cover, wheel_speed_buffer.hpp)
 // Each iteration eliminates the inverse depths by the Schur complement (one scalar per landmark, so
 // the reduced camera system over the 15 N frame states is dense and small: 165 x 165 for N = 11),
 // solves it by Cholesky and back-substitutes the depths.
@@ -41,7 +43,7 @@
 // prior together with the landmarks it hosts, whose remaining tracks are re-anchored.
 //
 // Real time: every store (frames, landmarks, the dense system, the prior) is sized for the largest
-// window in the constructor; add_imu and add_frame allocate nothing (tests/vio_core/
+// window in the constructor; add_imu, add_wheel_speed and add_frame allocate nothing (tests/vio_core/
 // smoother_alloc_test counts). Not thread-safe: one thread feeds it.
 #include <array>
 #include <chrono>
@@ -60,6 +62,9 @@
 #include "vio/core/estimator/marginalization_prior.hpp"
 #include "vio/core/estimator/non_holonomic_factor.hpp"
 #include "vio/core/estimator/smoother_config.hpp"
+#include "vio/core/estimator/wheel_speed_buffer.hpp"
+#include "vio/core/estimator/wheel_speed_factor.hpp"
+#include "vio/core/estimator/wheel_speed_measurement.hpp"
 #include "vio/core/estimator/window_state.hpp"
 #include "vio/core/frontend/tracked_frame.hpp"
 #include "vio/core/imu/imu_preintegrator.hpp"
@@ -67,6 +72,9 @@
 namespace vio::core {
 
 inline constexpr int kMaxLandmarks = 512;
+// Wheel speeds kept (when SmootherConfig::wheel_speed is enabled): 40 s at 100 Hz, several times the
+// span of a full window (window_keyframes keyframes at most keyframe_max_interval_s apart).
+inline constexpr std::size_t kWheelSpeedCapacity = 4096;
 
 enum class FrameRejection {
   kNone,
@@ -88,6 +96,7 @@ struct SmootherUpdate {
   int new_landmarks = 0;             // tracks started in this frame
   int activated_landmarks = 0;       // triangulated and added to the optimisation in this update
   int outlier_observations = 0;      // observations removed after the solve
+  int wheel_speed_states = 0;        // window states with a wheel-speed factor (at the solve)
   // RMS reprojection error (pixels) of the observations kept after the solve, and how many: the
   // calibration's health check (a wrong T_i_c or intrinsics leaves it well above the noise).
   double reprojection_rms_px = 0.0;
@@ -112,8 +121,17 @@ class SlidingWindowSmoother {
   // position and yaw). Discards any earlier window.
   bool initialize(const WindowState& x0, const Matrix15d& covariance);
   bool initialized() const { return frames_ > 0; }
-  // Forgets the window and the landmarks (the IMU buffer stays).
+  // Forgets the window, the landmarks and the buffered wheel speeds (the IMU buffer stays; so that a
+  // restarted feed, whose times start over, is accepted again). initialize() keeps the wheel speeds:
+  // a dynamic start begins at a frame in the past.
   void reset();
+
+  // Wheel speeds (SmootherConfig::wheel_speed) in strictly increasing time on the IMU clock; false
+  // (refused) when the factor is disabled, the speed is not finite or the time is not newer than the
+  // last one. Each window state gets the speed at its time from these at every solve: a state newer
+  // than the last wheel speed gets its factor once the buffer covers it. Same thread as add_frame.
+  bool add_wheel_speed(const WheelSpeedMeasurement& m);
+  const WheelSpeedBuffer& wheel_speed_buffer() const { return wheel_; }
 
   // Rotation R_i(t0)_i(t1) integrated from the buffered gyro about the newest gyro bias (for the front
   // end's rotation prior); identity when the buffer does not cover [t0, t1].
@@ -192,6 +210,9 @@ class SlidingWindowSmoother {
   int system_size() const { return kStateDim * frames_ + (estimate_td_ ? 1 : 0); }
   // The non-holonomic factor of frame k: its cost, and its terms in H_fixed_/b_fixed_ when asked.
   double non_holonomic_terms(int k, bool jacobians);
+  // The wheel-speed factor of frame k (0 when no speed covers its time), the same way.
+  double wheel_speed_terms(int k, bool jacobians);
+  void clear_window();
   void store_frame_gyro(int k);
 
   SmootherConfig config_;
@@ -208,6 +229,7 @@ class SlidingWindowSmoother {
   double huber_k_ = 1.0;     // threshold in units of sigma
 
   ImuSampleBuffer imu_;
+  WheelSpeedBuffer wheel_;
   int frames_ = 0;
   std::vector<WindowState> states_, states_backup_;
   std::vector<ImuPreintegrator> preintegrations_;  // [k]: interval (k-1, k]; [0] unused
@@ -238,6 +260,7 @@ class SlidingWindowSmoother {
   bool linearization_current_ = false;  // the stored linearisation is at the current estimate
   ImuFactorLinearization imu_lin_;
   NonHolonomicLinearization nhc_lin_;
+  WheelSpeedLinearization wheel_lin_;
   Matrix15d newest_covariance_ = Matrix15d::Identity();
   std::chrono::steady_clock::time_point deadline_;
 };

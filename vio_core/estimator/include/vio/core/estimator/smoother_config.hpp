@@ -2,6 +2,7 @@
 // Tuning of the fixed-lag visual-inertial smoother. Defaults are for a 20 Hz camera and a 200 Hz
 // MEMS IMU (EuRoC-like); the window and iteration bounds are those VINS-Mono and Basalt ship with.
 #include "vio/core/estimator/non_holonomic_config.hpp"
+#include "vio/core/estimator/wheel_speed_config.hpp"
 
 namespace vio::core {
 
@@ -33,6 +34,9 @@ struct SmootherConfig {
   double time_offset_sigma_s = 0.02;
   // Wheeled robots: the lateral and vertical velocity of the axle are about zero (non_holonomic_factor.hpp).
   NonHolonomicConfig non_holonomic;
+  // Wheeled robots with wheel odometry: the axle's forward speed (wheel_speed_factor.hpp), fed by
+  // SlidingWindowSmoother::add_wheel_speed; uses non_holonomic's forward_i and p_i_v_m, enabled or not.
+  WheelSpeedConfig wheel_speed;
   // Not in this build: the smoother refuses true (std::invalid_argument) rather than ignoring it.
   bool estimate_extrinsics = false;   // online refinement of T_i_c
 };
