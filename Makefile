@@ -29,13 +29,13 @@ test-hil: build
 	@toolchain/install-deps.sh --hil
 	ctest --test-dir build/release -L hil
 
-# TSan: the `unit` tests, less the smoother's synthetic scenarios and the moving start that runs the
+# TSan: the `unit` tests, less the smoother's synthetic scenarios (wheel speed included) and the moving start that runs the
 # smoother for 9 s (single-threaded numerics, minutes under TSan; the ASan+UBSan run covers them).
 test-tsan: deps
 	cmake --preset tsan
 	cmake --build --preset tsan -j $(JOBS)
 	ctest --preset tsan -j $(JOBS) -L unit \
-	  -E '^(SlidingWindowSmoother\.([A-Za-z]+StaysOnTheTrajectory|EstimatesTheCameraImuTimeOffsetOnline)|SmootherAlloc\.[A-Za-z]+AllocatesNothing|VisualInertialInitializer\.MovingStartInitialisesAndTheSmootherTracks)$$'
+	  -E '^(SlidingWindowSmoother\.([A-Za-z]+StaysOnTheTrajectory|EstimatesTheCameraImuTimeOffsetOnline)|SmootherAlloc\.[A-Za-z]+Allocates?Nothing|SmootherWheelSpeed\.(FixesTheScaleOfAMonocularDrive|WorksWithoutTheNonHolonomicFactor|AWrongWheelScaleDragsTheTrajectoryScale|AHoleInTheFeedLeavesThoseStatesWithoutTheFactor)|VisualInertialInitializer\.MovingStartInitialisesAndTheSmootherTracks)$$'
 
 # ASan+UBSan: the `unit` tests and the fault matrix (`faults`: every fault replay through the real
 # pipeline threads; the paced ones skip themselves, their timing is measured in the release preset).

@@ -141,8 +141,10 @@ int run(const vio::firmware::CliOptions& opt) {
                              cfg.smoother.non_holonomic.forward_i);
   std::unique_ptr<firmware::InboundCanReceiver> can_receiver;
   if (hal::CanBus* in = sources.can_input(); in != nullptr) {
-    can_receiver = std::make_unique<firmware::InboundCanReceiver>(*in, commands,
-                                                                  firmware::inbound_can_config(cfg, sources.paced()));
+    // VIO_WheelSpeed to the estimator's wheel-speed factor when configured (else counted only).
+    can_receiver = std::make_unique<firmware::InboundCanReceiver>(
+        *in, commands, firmware::inbound_can_config(cfg, sources.paced()),
+        cfg.smoother.wheel_speed.enabled ? &estimator : nullptr);
   }
 
   // --record: the recorder on the pipeline's sensor tap.
@@ -214,6 +216,9 @@ int run(const vio::firmware::CliOptions& opt) {
     const firmware::VisualInertialEstimatorCounters counters = estimator.counters();
     s.estimator_resets = counters.resets;
     if (can_receiver) s.can_in = can_receiver->stats();
+    s.wheel_speeds_used = counters.wheel_speeds_used;
+    s.wheel_speeds_refused = counters.wheel_speeds_refused;
+    s.wheel_speeds_dropped = counters.wheel_speeds_dropped;
     s.reprojection_rms_px_mean = counters.reprojection_rms_px_mean;
     s.reprojection_rms_px_recent = counters.reprojection_rms_px_recent;
     s.data_span_s = sources.data_span_s(s.pipeline, s.wall_s);

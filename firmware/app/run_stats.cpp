@@ -98,7 +98,8 @@ std::string to_json(const RunStats& s) {
     << ", \"acks_failed\": " << pub.acks_failed << ", \"origin_changes\": " << pub.origin_changes << "},\n";
   o << "  \"wheel_speed\": {\"received\": " << s.can_in.wheel_speed_received << ", \"lost\": " << s.can_in.wheel_speed_lost
     << ", \"malformed\": " << s.can_in.wheel_speed_malformed << ", \"ignored\": " << s.can_in.wheel_speed_ignored
-    << "},\n";
+    << ", \"used\": " << s.wheel_speeds_used << ", \"refused\": " << s.wheel_speeds_refused
+    << ", \"dropped\": " << s.wheel_speeds_dropped << "},\n";
   const char* status_names[4] = {"initialising", "tracking", "inertial_only", "lost"};
   o << "  \"status_share\": {";
   for (std::size_t k = 0; k < 4; ++k) {
@@ -153,7 +154,7 @@ std::string to_summary(const RunStats& s) {
       << pub.commands_rejected << " rejected, " << pub.commands_unknown << " unknown, " << pub.commands_malformed
       << " malformed, " << s.can_in.commands_ignored << " ignored); " << s.can_in.wheel_speed_received
       << " wheel speeds (" << s.can_in.wheel_speed_lost << " lost, " << s.can_in.wheel_speed_malformed << " malformed, "
-      << s.can_in.wheel_speed_ignored << " ignored)\n";
+      << s.can_in.wheel_speed_ignored << " ignored, " << s.wheel_speeds_used << " used by the smoother)\n";
   }
   const std::string init_mode =
       s.dynamic_start ? "dynamic start: structure from motion + alignment" : s.moving_start ? "moving start" : "static";

@@ -39,6 +39,8 @@ struct RunStats {
   // The CAN receive thread's counts (zeros when nothing is received); the command results are the
   // publisher's (PosePublisherStats::commands_*).
   InboundCanStats can_in;
+  // Wheel speeds the estimator's smoother took / refused / lost at its hand-over ring.
+  std::uint64_t wheel_speeds_used = 0, wheel_speeds_refused = 0, wheel_speeds_dropped = 0;
   double wall_s = 0.0;
   double cpu_total_s = 0.0;
   double peak_rss_mb = 0.0;

@@ -3,5 +3,5 @@ add_library(vio_firmware_estimator src/inertial_only_estimator.cpp src/visual_fr
   src/visual_inertial_estimator.cpp)
 add_library(vio::firmware_estimator ALIAS vio_firmware_estimator)
 target_include_directories(vio_firmware_estimator PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
-target_link_libraries(vio_firmware_estimator PUBLIC vio::firmware_pipeline vio::core_imu vio::core_estimator vio::core_frontend)
+target_link_libraries(vio_firmware_estimator PUBLIC vio::firmware_pipeline vio::firmware_can vio::core_imu vio::core_estimator vio::core_frontend)
 vio_target_defaults(vio_firmware_estimator)

@@ -92,6 +92,14 @@ add_dependencies(can_command_replay_test vio-firmware)
 target_compile_definitions(can_command_replay_test PRIVATE VIO_FIRMWARE_BIN="$<TARGET_FILE:vio-firmware>"
   $<$<BOOL:${CMAKE_CROSSCOMPILING}>:VIO_CROSSCOMPILING=1>)
 
+# Wheel odometry end to end: vio-sim's VIO_WheelSpeed log through --can-in into the smoother.
+vio_add_test(wheel_speed_replay_test LABELS e2e SOURCES wheel_speed_replay_test.cpp
+  LIBS vio::tools_sim vio::core_trajectory TIMEOUT 900)
+target_include_directories(wheel_speed_replay_test PRIVATE ${PROJECT_SOURCE_DIR}/tests/support)
+add_dependencies(wheel_speed_replay_test vio-firmware)
+target_compile_definitions(wheel_speed_replay_test PRIVATE VIO_FIRMWARE_BIN="$<TARGET_FILE:vio-firmware>"
+  $<$<BOOL:${CMAKE_CROSSCOMPILING}>:VIO_CROSSCOMPILING=1>)
+
 # Fault matrix, IMU timestamps: a vio-sim recording with dup/ooo/jump stamps replayed (skip mode)
 # through pipeline + InertialOnlyEstimator + PosePublisher -> FakeCanBus.
 vio_add_test(replay_timestamp_faults_test LABELS faults SOURCES replay_timestamp_faults_test.cpp

@@ -269,6 +269,24 @@ TEST(FirmwareConfig, ErrorsNameKeyLineAndExpectation) {
     EXPECT_EQ(c.smoother.non_holonomic.p_i_v_m, Eigen::Vector3d(-0.2, 0, -0.3));
     EXPECT_DOUBLE_EQ(c.smoother.non_holonomic.sigma_mps, 0.1);
   }
+  // The wheel-speed factor: positive sigma, gap and scale; its speeds come from CAN.
+  has(error_of(kReplay + "estimator: {smoother: {wheel_speed: {sigma_mps: 0}}}\n"),
+      "'estimator.smoother.wheel_speed.sigma_mps': expected a number in (0.0, 10.0], got 0");
+  has(error_of(kReplay + "estimator: {smoother: {wheel_speed: {scale: -1}}}\n"),
+      "'estimator.smoother.wheel_speed.scale'");
+  has(error_of(kReplay + "estimator: {smoother: {wheel_speed: {enabled: true}}}\n"),
+      "'estimator.smoother.wheel_speed.enabled': the wheel speeds come from VIO_WheelSpeed on CAN: expected "
+      "can.wheel_speed: true as well");
+  {
+    const FirmwareConfig c = parse_firmware_config(
+        kReplay + "can: {wheel_speed: true}\nestimator: {smoother: {wheel_speed: {enabled: true, sigma_mps: 0.02, "
+                  "max_gap_s: 0.2, scale: 1.05}}}\n",
+        "cfg.yaml", {});
+    EXPECT_TRUE(c.smoother.wheel_speed.enabled);
+    EXPECT_DOUBLE_EQ(c.smoother.wheel_speed.sigma_mps, 0.02);
+    EXPECT_DOUBLE_EQ(c.smoother.wheel_speed.max_gap_s, 0.2);
+    EXPECT_DOUBLE_EQ(c.smoother.wheel_speed.scale, 1.05);
+  }
   has(error_of(kReplay + "can: {interface: abcdefghijklmnop}\n"), "'can.interface': expected at most 15 characters");
   has(error_of(kReplay + "estimator: {frontend: {illumination: {mode: gamma}}}\n"),
       "'estimator.frontend.illumination.mode': expected one of clahe, histogram, none, got 'gamma'");

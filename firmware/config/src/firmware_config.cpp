@@ -504,6 +504,11 @@ std::vector<Field> make_table() {
   t.push_back(vector3(nh + "up_axis", true, [](F& c) -> Eigen::Vector3d& { return c.smoother.non_holonomic.up_i; }));
   t.push_back(vector3(nh + "lever_arm_m", false, [](F& c) -> Eigen::Vector3d& { return c.smoother.non_holonomic.p_i_v_m; }));
   t.push_back(number(nh + "sigma_mps", 0.0, true, 10.0, [](F& c) -> double& { return c.smoother.non_holonomic.sigma_mps; }));
+  const std::string ws = sm + "wheel_speed.";
+  t.push_back(boolean(ws + "enabled", [](F& c) -> bool& { return c.smoother.wheel_speed.enabled; }));
+  t.push_back(number(ws + "sigma_mps", 0.0, true, 10.0, [](F& c) -> double& { return c.smoother.wheel_speed.sigma_mps; }));
+  t.push_back(number(ws + "max_gap_s", 0.0, true, 10.0, [](F& c) -> double& { return c.smoother.wheel_speed.max_gap_s; }));
+  t.push_back(number(ws + "scale", 0.0, true, 10.0, [](F& c) -> double& { return c.smoother.wheel_speed.scale; }));
   // estimator.initialization
   const std::string in = "estimator.initialization.";
   t.push_back(boolean(in + "dynamic", [](F& c) -> bool& { return c.initialization.dynamic; }));
@@ -667,6 +672,10 @@ void check_relations(const FirmwareConfig& c, const YamlReader& rd, const YAML::
     fail("estimator.smoother.non_holonomic.up_axis",
          "expected a direction orthogonal to estimator.smoother.non_holonomic.forward_axis (the vehicle's up and "
          "forward in the IMU frame)");
+  }
+  if (c.smoother.wheel_speed.enabled && !c.can.wheel_speed) {
+    fail("estimator.smoother.wheel_speed.enabled",
+         "the wheel speeds come from VIO_WheelSpeed on CAN: expected can.wheel_speed: true as well");
   }
   if (c.frontend.klt.window_px % 2 == 0) {
     fail("estimator.frontend.klt.window_px", "expected an odd window side, got " + std::to_string(c.frontend.klt.window_px));

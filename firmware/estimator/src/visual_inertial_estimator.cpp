@@ -6,6 +6,7 @@
 #include <Eigen/Geometry>
 
 #include "vio/core/estimator/start_covariance.hpp"
+#include "vio/core/estimator/wheel_speed_measurement.hpp"
 #include "vio/core/imu/tilt.hpp"
 #include "vio/firmware/inertial_only_estimator.hpp"  // make_snapshot
 
@@ -163,6 +164,14 @@ void VisualInertialEstimator::on_imu(const hal::ImuSample& sample) noexcept {
     return;
   }
   if (!smoother_.add_imu(m)) return;  // not after the previous sample, or not finite
+  for (WheelSpeedSample w; wheel_ring_.try_pop(w);) {
+    if (!config_.smoother.wheel_speed.enabled) continue;
+    if (smoother_.add_wheel_speed(core::WheelSpeedMeasurement{w.t_ns, w.speed_mps})) {
+      wheel_used_.fetch_add(1, std::memory_order_relaxed);
+    } else {
+      wheel_refused_.fetch_add(1, std::memory_order_relaxed);
+    }
+  }
   t_last_imu_ns_ = m.t_ns;
   if (t_first_imu_ns_ < 0) t_first_imu_ns_ = m.t_ns;
   if (t_init_start_ns_ < 0) t_init_start_ns_ = m.t_ns;
@@ -398,6 +407,10 @@ double VisualInertialEstimator::init_time_s() const noexcept {
   return t < 0 ? -1.0 : static_cast<double>(t) * 1e-9;
 }
 
+void VisualInertialEstimator::on_wheel_speed(const WheelSpeedSample& sample) noexcept {
+  if (!wheel_ring_.try_push(sample)) wheel_dropped_.fetch_add(1, std::memory_order_relaxed);
+}
+
 VisualInertialEstimatorCounters VisualInertialEstimator::counters() const noexcept {
   VisualInertialEstimatorCounters c;
   c.frames_seen = frames_seen_.load(std::memory_order_relaxed);
@@ -414,6 +427,9 @@ VisualInertialEstimatorCounters VisualInertialEstimator::counters() const noexce
   c.imu_breaks = imu_breaks_.load(std::memory_order_relaxed);
   c.commanded_resets = commanded_resets_.load(std::memory_order_relaxed);
   c.first_start = first_start_.load(std::memory_order_relaxed);
+  c.wheel_speeds_used = wheel_used_.load(std::memory_order_relaxed);
+  c.wheel_speeds_refused = wheel_refused_.load(std::memory_order_relaxed);
+  c.wheel_speeds_dropped = wheel_dropped_.load(std::memory_order_relaxed);
   c.reprojection_rms_px_mean =
       c.frames_used > 0 ? reprojection_rms_sum_px_.load(std::memory_order_relaxed) / static_cast<double>(c.frames_used) : 0.0;
   c.reprojection_rms_px_recent = reprojection_rms_recent_px_.load(std::memory_order_relaxed);

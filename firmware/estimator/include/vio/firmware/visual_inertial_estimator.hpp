@@ -51,7 +51,9 @@
 #include "vio/firmware/sample_sink.hpp"
 #include "vio/firmware/state_snapshot.hpp"
 #include "vio/firmware/visual_front_end_stage.hpp"
+#include "vio/firmware/wheel_speed_observer.hpp"
 #include "vio/rt/latest_value.hpp"
+#include "vio/rt/spsc_ring.hpp"
 
 namespace vio::firmware {
 
@@ -95,13 +97,21 @@ struct VisualInertialEstimatorCounters {
   std::uint64_t imu_breaks = 0;           // restarts after a hole in the IMU record
   std::uint64_t commanded_resets = 0;     // request_reset() acted on (also counted in resets)
   std::uint8_t first_start = 0;           // the start after power-on: 0 none yet, 1 static, 2 moving, 3 dynamic
+  // Wheel odometry (SmootherConfig::wheel_speed): speeds the smoother took, refused (out of order,
+  // not finite: the sender's invalid value), and lost at the full hand-over ring.
+  std::uint64_t wheel_speeds_used = 0;
+  std::uint64_t wheel_speeds_refused = 0;
+  std::uint64_t wheel_speeds_dropped = 0;
   // Reprojection error after each solve (SmootherUpdate::reprojection_rms_px): its mean over the used
   // frames and its recent level (an exponential average over about 5 s of frames).
   double reprojection_rms_px_mean = 0.0;
   double reprojection_rms_px_recent = 0.0;
 };
 
-class VisualInertialEstimator final : public SampleSink {
+// Also the CAN receive thread's WheelSpeedObserver: each VIO_WheelSpeed reaches the estimator thread
+// through an SPSC ring (one producer, the receive thread) and, with SmootherConfig::wheel_speed
+// enabled, the smoother's wheel-speed factor; disabled, the speeds are drained and dropped.
+class VisualInertialEstimator final : public SampleSink, public WheelSpeedObserver {
  public:
   // cam1 (optional) makes it stereo: frames with two views (hal::FrameInfo::views) are matched
   // cam0 -> cam1 and both observations enter the smoother; single-view frames still work (mono).
@@ -123,6 +133,10 @@ class VisualInertialEstimator final : public SampleSink {
     front_end_threaded_ = true;
     return front_end_;
   }
+
+  // The CAN receive thread (one producer): queued for the estimator thread, which hands it to the
+  // smoother at its next IMU sample. Never blocks; a full ring drops the sample (counted).
+  void on_wheel_speed(const WheelSpeedSample& sample) noexcept override;
 
   // Any thread: asks for a reset (item 6 above), acted on by the estimator thread at its first IMU
   // sample later than after_t_ns (the command's reception time, on the IMU's clock), so that in a
@@ -201,6 +215,9 @@ class VisualInertialEstimator final : public SampleSink {
   std::atomic<std::uint8_t> reset_count_{0};
   std::atomic<std::int64_t> reset_after_ns_{INT64_MAX};  // INT64_MAX: no request
   std::atomic<std::uint64_t> commanded_resets_{0};
+  // 128 speeds: 2.5 s of a 50 Hz drive controller, far more than the estimator thread lags.
+  rt::SpscRing<WheelSpeedSample, 128> wheel_ring_;
+  std::atomic<std::uint64_t> wheel_used_{0}, wheel_refused_{0}, wheel_dropped_{0};
   std::atomic<std::uint8_t> first_start_{0};
   std::atomic<std::uint64_t> frames_seen_{0}, frames_used_{0}, frames_rejected_{0}, keyframes_{0}, resets_{0},
       inertial_only_published_{0}, moving_starts_{0}, dynamic_starts_{0}, dynamic_init_attempts_{0}, frames_frozen_{0},
