@@ -5,8 +5,8 @@
 // A fixed-capacity ring in time order; the oldest samples are overwritten.
 #include <cstddef>
 #include <cstdint>
-#include <vector>
 
+#include "vio/core/estimator/time_ordered_ring.hpp"
 #include "vio/core/imu/imu_bias.hpp"
 #include "vio/core/imu/imu_measurement.hpp"
 #include "vio/core/imu/imu_preintegrator.hpp"
@@ -18,12 +18,12 @@ class ImuSampleBuffer {
   explicit ImuSampleBuffer(std::size_t capacity);
 
   // Samples must come in strictly increasing time; others are refused (false).
-  bool push(const ImuMeasurement& m);
-  void clear() { size_ = 0; }
-  std::size_t size() const { return size_; }
-  bool empty() const { return size_ == 0; }
-  const ImuMeasurement& oldest() const { return at(0); }
-  const ImuMeasurement& newest() const { return at(size_ - 1); }
+  bool push(const ImuMeasurement& m) { return ring_.push(m); }
+  void clear() { ring_.clear(); }
+  std::size_t size() const { return ring_.size(); }
+  bool empty() const { return ring_.empty(); }
+  const ImuMeasurement& oldest() const { return ring_.oldest(); }
+  const ImuMeasurement& newest() const { return ring_.newest(); }
 
   // Preintegrates [t0_ns, t1_ns] about bias into out. False when the buffer does not cover the whole
   // interval (a sample at or before t0 and one at or after t1 are needed).
@@ -33,19 +33,13 @@ class ImuSampleBuffer {
   // are later) to the newest, in time order.
   template <class F>
   void visit_from(int64_t t_ns, F&& f) const {
-    std::size_t k = last_at_or_before(t_ns);
-    if (k == size_) k = 0;
-    for (; k < size_; ++k) f(at(k));
+    std::size_t k = ring_.last_at_or_before(t_ns);
+    if (k == ring_.size()) k = 0;
+    for (; k < ring_.size(); ++k) f(ring_.at(k));
   }
 
  private:
-  const ImuMeasurement& at(std::size_t i) const { return ring_[(head_ + i) % ring_.size()]; }
-  // Index (0 = oldest) of the last sample with t <= t_ns; size_ when there is none.
-  std::size_t last_at_or_before(int64_t t_ns) const;
-
-  std::vector<ImuMeasurement> ring_;
-  std::size_t head_ = 0;
-  std::size_t size_ = 0;
+  TimeOrderedRing<ImuMeasurement> ring_;
 };
 
 }  // namespace vio::core

@@ -13,8 +13,8 @@
 // measurement than an interpolation across a permitted gap would be at its middle.
 #include <cstddef>
 #include <cstdint>
-#include <vector>
 
+#include "vio/core/estimator/time_ordered_ring.hpp"
 #include "vio/core/estimator/wheel_speed_measurement.hpp"
 
 namespace vio::core {
@@ -26,26 +26,20 @@ class WheelSpeedBuffer {
 
   // Measurements must come in strictly increasing time with a finite speed; others are refused (false).
   bool push(const WheelSpeedMeasurement& m);
-  void clear() { size_ = 0; }
-  std::size_t size() const { return size_; }
-  std::size_t capacity() const { return ring_.size(); }
-  bool empty() const { return size_ == 0; }
-  const WheelSpeedMeasurement& oldest() const { return at(0); }
-  const WheelSpeedMeasurement& newest() const { return at(size_ - 1); }
+  void clear() { ring_.clear(); }
+  std::size_t size() const { return ring_.size(); }
+  std::size_t capacity() const { return ring_.capacity(); }
+  bool empty() const { return ring_.empty(); }
+  const WheelSpeedMeasurement& oldest() const { return ring_.oldest(); }
+  const WheelSpeedMeasurement& newest() const { return ring_.newest(); }
   int64_t max_gap_ns() const { return max_gap_ns_; }
 
   // The speed at t_ns (see above); false, speed_mps untouched, when the buffer does not cover t_ns.
   bool speed_at(int64_t t_ns, double& speed_mps) const;
 
  private:
-  const WheelSpeedMeasurement& at(std::size_t i) const { return ring_[(head_ + i) % ring_.size()]; }
-  // Index (0 = oldest) of the last measurement with t <= t_ns; size_ when there is none.
-  std::size_t last_at_or_before(int64_t t_ns) const;
-
-  std::vector<WheelSpeedMeasurement> ring_;
+  TimeOrderedRing<WheelSpeedMeasurement> ring_;
   int64_t max_gap_ns_;
-  std::size_t head_ = 0;
-  std::size_t size_ = 0;
 };
 
 }  // namespace vio::core
