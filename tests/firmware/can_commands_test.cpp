@@ -682,7 +682,9 @@ TEST(InboundCanReceiver, ReceiverAndPublisherThreadsHandOverEveryCommand) {
     take();
     if (k % 8 == 0) rt::sleep_for_ns(200'000);
   }
-  const std::int64_t deadline = rt::monotonic_now_ns() + 20'000'000'000;
+  // Returns as soon as every ack is in (well under a second natively); the bound is for the aarch64
+  // build under qemu user emulation, where 97 of the 200 acks had come after 20 s.
+  const std::int64_t deadline = rt::monotonic_now_ns() + 120'000'000'000;
   while (acks.size() < static_cast<std::size_t>(kCommands) && rt::monotonic_now_ns() < deadline) {
     take();
     rt::sleep_for_ns(1'000'000);
