@@ -83,6 +83,7 @@ vio_add_test(pose_publisher_test LABELS unit SOURCES pose_publisher_test.cpp
 vio_add_test(can_commands_test LABELS unit SOURCES can_commands_test.cpp
   LIBS vio::firmware_publisher vio::firmware_can vio::firmware_app vio::drivers_fake vio::drivers_replay
        vio::rt_alloc_guard TIMEOUT 120)
+target_compile_definitions(can_commands_test PRIVATE $<$<BOOL:${CMAKE_CROSSCOMPILING}>:VIO_CROSSCOMPILING=1>)
 # vio-firmware --replay --can-in end to end on a vio-sim corridor (reset at ~8 s, set origin at ~14 s):
 # acks in the --can-log output, ResetCounter, the trajectory, the statistics; a bad --can-in log.
 vio_add_test(can_command_replay_test LABELS e2e SOURCES can_command_replay_test.cpp
