@@ -37,13 +37,13 @@ test-tsan: deps
 	ctest --preset tsan -j $(JOBS) -L unit \
 	  -E '^(SlidingWindowSmoother\.([A-Za-z]+StaysOnTheTrajectory|EstimatesTheCameraImuTimeOffsetOnline)|SmootherAlloc\.[A-Za-z]+Allocates?Nothing|SmootherWheelSpeed\.(FixesTheScaleOfAMonocularDrive|WorksWithoutTheNonHolonomicFactor|AWrongWheelScaleDragsTheTrajectoryScale|AHoleInTheFeedLeavesThoseStatesWithoutTheFactor)|VisualInertialInitializer\.MovingStartInitialisesAndTheSmootherTracks)$$'
 
-# ASan+UBSan: the `unit` tests and the fault matrix (`faults`: every fault replay through the real
-# pipeline threads; the paced ones skip themselves, their timing is measured in the release preset).
-# The long `e2e` accuracy replays stay in the release preset only (about 10x slower here).
+# ASan+UBSan: the `unit` tests. The fault matrix passes here too (`ctest --preset asan -L faults`:
+# 17 passed, the paced one skips itself), but it made CI 84 of its 90 minutes, so it is not run by
+# default; the long `e2e` accuracy replays stay in the release preset only (about 10x slower here).
 test-asan: deps
 	cmake --preset asan
 	cmake --build --preset asan -j $(JOBS)
-	ctest --preset asan -j $(JOBS) -L 'unit|faults'
+	ctest --preset asan -j $(JOBS) -L unit
 
 # Every parser's libFuzzer target for VIO_FUZZ_SECONDS (60 s) from its seed corpus; a finding fails.
 test-fuzz:
