@@ -534,6 +534,32 @@ TEST(InboundCanReceiver, DispatchesCommandsAndWheelSpeedsAndCountsGaps) {
   EXPECT_DOUBLE_EQ(observer.samples[3].speed_mps, 2.0);
 }
 
+// A publisher that stops draining: the receiver never blocks on the full queue, it drops the
+// command (no ack will come) and counts it; the queued ones keep their order.
+TEST(InboundCanReceiver, AFullCommandQueueDropsAndCounts) {
+  drivers::FakeClock clock;
+  drivers::FakeCanBus bus(clock, 64, 128);
+  CanCommandQueue queue;
+  InboundCanReceiverConfig cfg;
+  cfg.base_id = kBase;
+  InboundCanReceiver rx(bus, queue, cfg);
+  constexpr int kSent = 80;
+  for (int k = 0; k < kSent; ++k) {
+    ASSERT_TRUE(bus.script_receive(frame(0x320, {VIO_CAN_COMMAND_RESET, static_cast<std::uint8_t>(k)}, 1000 + k)));
+  }
+  for (int k = 0; k < kSent + 5; ++k) rx.poll_once(1'000'000);
+  const InboundCanStats s = rx.stats();
+  EXPECT_EQ(s.commands_received, static_cast<std::uint64_t>(kSent));
+  ASSERT_GT(s.commands_dropped, 0U);
+  std::uint64_t queued = 0;
+  for (const CanCommand* c = queue.front(); c != nullptr; c = queue.front()) {
+    EXPECT_EQ(c->token, static_cast<std::uint8_t>(queued));
+    queue.pop();
+    ++queued;
+  }
+  EXPECT_EQ(queued + s.commands_dropped, static_cast<std::uint64_t>(kSent));
+}
+
 TEST(InboundCanReceiver, DisabledInputsAreIgnoredAndCounted) {
   drivers::FakeClock clock;
   drivers::FakeCanBus bus(clock, 64, 64);
@@ -635,12 +661,6 @@ TEST(InboundCanReceiver, ThreadAllocatesNothingAndReportsProgress) {
 // frames and draining the bus: every command is answered exactly once, in order. (Run under TSan in
 // the tsan preset.)
 TEST(InboundCanReceiver, ReceiverAndPublisherThreadsHandOverEveryCommand) {
-#ifdef VIO_CROSSCOMPILING
-  // Under qemu user emulation the publisher thread drains the 64-entry command queue far slower than
-  // the scripting thread fills it (66 and 97 of 200 acks in CI's cross stage: dropped at the full
-  // queue, as designed); the hand-over is tested natively and under TSan.
-  GTEST_SKIP() << "cross build under emulation: thread throughput is not the target's";
-#endif
   MonotonicClock clock;
   // Room for 4 s of the publisher's epochs (7 frames per 0.5 ms): a loaded machine may keep the
   // draining main thread away for a while, and a full transmit queue would refuse the acks.
@@ -682,13 +702,22 @@ TEST(InboundCanReceiver, ReceiverAndPublisherThreadsHandOverEveryCommand) {
       }
     }
   };
+  // Back-pressure: at most kInFlight commands scripted and not yet acknowledged, half the queue's 64,
+  // so the queue can never be full, however slowly the publisher thread runs (a loaded CI machine
+  // let it fall behind: 193 of 200 acks; under qemu 66). This tests the hand-over, not throughput:
+  // drops at a full queue are by design and tested in CanCommandQueue's own cases.
+  constexpr std::size_t kInFlight = 32;
+  const std::int64_t deadline = rt::monotonic_now_ns() + 120'000'000'000;
   for (int k = 0; k < kCommands; ++k) {
     const std::uint8_t code = k % 4 == 3 ? std::uint8_t{9} : static_cast<std::uint8_t>(1 + k % 2);
+    while (static_cast<std::size_t>(k) >= acks.size() + kInFlight && rt::monotonic_now_ns() < deadline) {
+      take();
+      rt::sleep_for_ns(200'000);
+    }
     while (!bus.script_receive(frame(0x320, {code, static_cast<std::uint8_t>(k)}, clock.now_ns()))) take();
     take();
     if (k % 8 == 0) rt::sleep_for_ns(200'000);
   }
-  const std::int64_t deadline = rt::monotonic_now_ns() + 20'000'000'000;
   while (acks.size() < static_cast<std::size_t>(kCommands) && rt::monotonic_now_ns() < deadline) {
     take();
     rt::sleep_for_ns(1'000'000);
