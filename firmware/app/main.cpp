@@ -212,6 +212,7 @@ int run(const vio::firmware::CliOptions& opt) {
     s.dynamic_start = estimator.counters().first_start == 3;
     s.time_offset_ms = 1e3 * estimator.time_offset_s();
     if (cfg.smoother.estimate_time_offset) s.time_offset_sigma_ms = 1e3 * estimator.time_offset_sigma_s();
+    s.time_offset_clamps = estimator.time_offset_clamps();
     s.lossless = sources.lossless();
     const firmware::VisualInertialEstimatorCounters counters = estimator.counters();
     s.estimator_resets = counters.resets;

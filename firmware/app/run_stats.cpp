@@ -86,6 +86,7 @@ std::string to_json(const RunStats& s) {
     << (s.init_time_s < 0 ? "none" : s.dynamic_start ? "dynamic" : s.moving_start ? "moving" : "static") << "\",\n";
   o << "  \"time_offset_ms\": " << num(s.time_offset_ms) << ",\n";
   o << "  \"time_offset_sigma_ms\": " << (s.time_offset_sigma_ms >= 0 ? num(s.time_offset_sigma_ms) : "null") << ",\n";
+  o << "  \"time_offset_clamps\": " << s.time_offset_clamps << ",\n";
   o << "  \"reprojection_rms_px\": {\"mean\": " << num(s.reprojection_rms_px_mean)
     << ", \"recent\": " << num(s.reprojection_rms_px_recent) << "},\n";
   o << "  \"reset_count\": " << s.estimator_resets << ",\n";
@@ -162,7 +163,7 @@ std::string to_summary(const RunStats& s) {
     << "\n";
   o << "td:     " << num(s.time_offset_ms) << " ms camera -> IMU"
     << (s.time_offset_sigma_ms >= 0 ? " (online estimate, sigma " + num(s.time_offset_sigma_ms) + " ms)" : " (calibration)")
-    << "\n";
+    << (s.time_offset_clamps > 0 ? ", held at its bound in " + std::to_string(s.time_offset_clamps) + " steps" : "") << "\n";
   o << "cpu:    " << num(s.cpu_total_s) << " s total;";
   for (const auto& t : p.thread_cpu) o << ' ' << t.name << ' ' << num(t.cpu_s) << " s;";
   o << "\npeak RSS " << num(s.peak_rss_mb) << " MB\n";

@@ -29,6 +29,7 @@ struct RunStats {
   // estimate with its standard deviation when estimated (time_offset_sigma_ms < 0: not estimated).
   double time_offset_ms = 0.0;
   double time_offset_sigma_ms = -1.0;
+  std::uint64_t time_offset_clamps = 0;  // LM steps that ended at the hard bound on td
   // RMS reprojection error after each solve, px: mean over the used frames, and the last ~5 s.
   double reprojection_rms_px_mean = 0.0;
   double reprojection_rms_px_recent = 0.0;

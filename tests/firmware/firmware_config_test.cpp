@@ -269,6 +269,12 @@ TEST(FirmwareConfig, ErrorsNameKeyLineAndExpectation) {
     EXPECT_EQ(c.smoother.non_holonomic.p_i_v_m, Eigen::Vector3d(-0.2, 0, -0.3));
     EXPECT_DOUBLE_EQ(c.smoother.non_holonomic.sigma_mps, 0.1);
   }
+  // The hard bound on an estimated td: (0, 1] s.
+  has(error_of(kReplay + "estimator: {smoother: {time_offset_bound_s: 0}}\n"),
+      "'estimator.smoother.time_offset_bound_s': expected a number in (0.0, 1.0], got 0");
+  EXPECT_DOUBLE_EQ(parse_firmware_config(kReplay + "estimator: {smoother: {time_offset_bound_s: 0.01}}\n", "cfg.yaml", {})
+                       .smoother.time_offset_bound_s,
+                   0.01);
   // The wheel-speed factor: positive sigma, gap and scale; its speeds come from CAN.
   has(error_of(kReplay + "estimator: {smoother: {wheel_speed: {sigma_mps: 0}}}\n"),
       "'estimator.smoother.wheel_speed.sigma_mps': expected a number in (0.0, 10.0], got 0");

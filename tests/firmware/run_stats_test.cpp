@@ -17,7 +17,7 @@ TEST(RunStats, JsonHasEveryKeyScriptsRelyOn) {
   for (const char* key : {"frames_in", "frames_processed", "frames_dropped", "imu_in", "imu_dropped", "poses_out",
                           "pose_rate_hz", "can_frames_out", "can_frames_failed", "latency_imu_to_can_us",
                           "frame_processing_ms", "frame_cpu_ms", "cpu_s", "wall_s", "peak_rss_mb", "init_time_s", "reset_count",
-                          "status_share", "init_mode", "time_offset_ms", "time_offset_sigma_ms", "reprojection_rms_px"}) {
+                          "status_share", "init_mode", "time_offset_ms", "time_offset_sigma_ms", "time_offset_clamps", "reprojection_rms_px"}) {
     EXPECT_NE(json.find(std::string("\"") + key + "\":"), std::string::npos) << key << " missing in\n" << json;
   }
   EXPECT_NE(json.find("\"init_mode\": \"static\""), std::string::npos) << json;

@@ -29,6 +29,8 @@ struct RunResult {
   double time_offset_s = 0.0;  // the smoother's final td and its sigma
   double time_offset_sigma_s = 0.0;
   double time_offset_settled_s = -1.0;  // since the start, when td came within 2 ms of the truth for good
+  double max_abs_time_offset_s = 0.0;   // over every update
+  std::uint64_t time_offset_clamps = 0;
 };
 
 RunResult run(test::ScenarioOptions o, double duration_s, SmootherConfig cfg = {}) {
@@ -78,6 +80,7 @@ RunResult run(test::ScenarioOptions o, double duration_s, SmootherConfig cfg = {
       r.dropped += u.dropped_frame ? 1 : 0;
       const WindowState truth = sc.truth(sm.newest().nav.t_ns);
       r.max_position_error_m = std::max(r.max_position_error_m, (sm.newest().nav.p_w - truth.nav.p_w).norm());
+      r.max_abs_time_offset_s = std::max(r.max_abs_time_offset_s, std::abs(sm.time_offset_s()));
       const bool settled = std::abs(sm.time_offset_s() - o.camera_time_offset_s) < 2e-3;
       if (!settled) {
         r.time_offset_settled_s = -1.0;
@@ -100,6 +103,7 @@ RunResult run(test::ScenarioOptions o, double duration_s, SmootherConfig cfg = {
   r.nees_position = dp.dot(sm.newest_covariance().block<3, 3>(kPos, kPos).inverse() * dp);
   r.time_offset_s = sm.time_offset_s();
   r.time_offset_sigma_s = sm.time_offset_sigma_s();
+  r.time_offset_clamps = sm.time_offset_clamps();
   std::printf("final |dp| %.3f m (max %.3f), |dR| %.3f deg, |dv| %.3f m/s; dead reckoning %.2f m; frames <= %d, "
               "observed >= %d, marginalised %d, dropped %d, %.2f ms/update (%.1f iterations), bg (%.4f %.4f %.4f), ba (%.3f %.3f %.3f), "
               "position NEES %.2f, td %.2f ms (sigma %.2f, settled after %.2f s)\n",
@@ -161,6 +165,27 @@ TEST(SlidingWindowSmoother, EstimatesTheCameraImuTimeOffsetOnline) {
   EXPECT_LT(est.max_position_error_m, fixed.max_position_error_m);
   EXPECT_LT(est.max_position_error_m, 1.5 * reference.max_position_error_m + 0.02);
   EXPECT_LT(clean.max_position_error_m, 1.5 * reference.max_position_error_m + 0.02);
+}
+
+TEST(SlidingWindowSmoother, TimeOffsetStaysWithinItsHardBound) {
+  // The true td (-20 ms) lies outside a 5 ms bound: td runs to the bound's edge and stays there,
+  // never beyond, and the window keeps tracking on the best td it may take. With the default
+  // bound (50 ms) the same run is never clamped.
+  test::ScenarioOptions o;
+  o.camera_time_offset_s = -0.020;
+  SmootherConfig bounded;
+  bounded.estimate_time_offset = true;
+  bounded.time_offset_bound_s = 0.005;
+  const RunResult b = run(o, 6.0, bounded);
+  EXPECT_GT(b.time_offset_clamps, 0U);
+  EXPECT_LE(b.max_abs_time_offset_s, 0.005 + 1e-12);
+  EXPECT_NEAR(b.time_offset_s, -0.005, 1e-6) << "at the edge nearest the truth";
+  EXPECT_LT(b.max_position_error_m, 0.5);
+  SmootherConfig open;
+  open.estimate_time_offset = true;
+  const RunResult u = run(o, 6.0, open);
+  EXPECT_EQ(u.time_offset_clamps, 0U);
+  EXPECT_LT(u.time_offset_s, -0.010) << "unbounded it goes on towards -20 ms";
 }
 
 TEST(SlidingWindowSmoother, TimeBudgetBoundsTheIterations) {

@@ -497,6 +497,7 @@ std::vector<Field> make_table() {
   t.push_back(number(sm + "max_imu_gap_s", 0.0, true, 10.0, [](F& c) -> double& { return c.smoother.max_imu_gap_s; }));
   t.push_back(boolean(sm + "estimate_time_offset", [](F& c) -> bool& { return c.smoother.estimate_time_offset; }));
   t.push_back(number(sm + "time_offset_sigma_s", 0.0, true, 1.0, [](F& c) -> double& { return c.smoother.time_offset_sigma_s; }));
+  t.push_back(number(sm + "time_offset_bound_s", 0.0, true, 1.0, [](F& c) -> double& { return c.smoother.time_offset_bound_s; }));
   t.push_back(boolean(sm + "estimate_extrinsics", [](F& c) -> bool& { return c.smoother.estimate_extrinsics; }));
   const std::string nh = sm + "non_holonomic.";
   t.push_back(boolean(nh + "enabled", [](F& c) -> bool& { return c.smoother.non_holonomic.enabled; }));

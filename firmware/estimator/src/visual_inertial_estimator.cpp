@@ -60,6 +60,7 @@ void VisualInertialEstimator::publish_time_offset() {
   td_ns_.store(td_ns, std::memory_order_relaxed);
   td_sigma_ns_.store(static_cast<std::int64_t>(std::llround(smoother_.time_offset_sigma_s() * 1e9)),
                      std::memory_order_relaxed);
+  td_clamps_.store(smoother_.time_offset_clamps(), std::memory_order_relaxed);
   front_end_.set_time_offset_ns(td_ns);
 }
 

@@ -99,6 +99,7 @@ SlidingWindowSmoother::SlidingWindowSmoother(const SmootherConfig& config, const
   if (!(config.max_imu_gap_s > 0.0)) bad("max_imu_gap_s must be > 0");
   if (config.min_observations < 2) bad("min_observations must be >= 2");
   if (config.estimate_time_offset && !(config.time_offset_sigma_s > 0.0)) bad("time_offset_sigma_s must be > 0");
+  if (config.estimate_time_offset && !(config.time_offset_bound_s > 0.0)) bad("time_offset_bound_s must be > 0");
   if (const std::string e = non_holonomic_config_error(config.non_holonomic); !e.empty()) bad("non_holonomic: " + e);
   if (const std::string e = wheel_speed_config_error(config.wheel_speed, config.non_holonomic); !e.empty()) {
     bad("wheel_speed: " + e);
@@ -116,6 +117,8 @@ SlidingWindowSmoother::SlidingWindowSmoother(const SmootherConfig& config, const
   noise_.accel_random_walk *= config.imu_noise_scale;
   td_s_ = static_cast<double>(std::llround(cam0.td_s * 1e9)) * 1e-9;
   td_sigma_s_ = estimate_td_ ? config.time_offset_sigma_s : 0.0;
+  td_min_s_ = td_s_ - config.time_offset_bound_s;
+  td_max_s_ = td_s_ + config.time_offset_bound_s;
   fx_ = cam0.fx_px / config.reprojection_sigma_px;
   fy_ = cam0.fy_px / config.reprojection_sigma_px;
   huber_k_ = config.huber_threshold_px / config.reprojection_sigma_px;
@@ -724,6 +727,12 @@ void SlidingWindowSmoother::optimize(SmootherUpdate& u) {
     }
     for (int k = 0; k < frames_; ++k) state_plus(states_[static_cast<std::size_t>(k)], dx_.segment<kStateDim>(kStateDim * k));
     td_s_ += dtd;
+    // The hard bound: the step is evaluated with td at the edge (the landmarks' back-substitution
+    // used the unclamped dtd; the cost test below decides whether the whole step stays).
+    if (estimate_td_ && (td_s_ < td_min_s_ || td_s_ > td_max_s_)) {
+      td_s_ = std::clamp(td_s_, td_min_s_, td_max_s_);
+      ++td_clamps_;
+    }
     const double new_cost = evaluate_cost();
     if (std::isfinite(new_cost) && new_cost < cost) {
       const double decrease = cost - new_cost;

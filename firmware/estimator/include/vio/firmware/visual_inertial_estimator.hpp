@@ -160,6 +160,8 @@ class VisualInertialEstimator final : public SampleSink, public WheelSpeedObserv
   // SmootherConfig::estimate_time_offset) and its standard deviation (0 when not estimated).
   double time_offset_s() const noexcept { return static_cast<double>(td_ns_.load(std::memory_order_relaxed)) * 1e-9; }
   double time_offset_sigma_s() const noexcept { return static_cast<double>(td_sigma_ns_.load(std::memory_order_relaxed)) * 1e-9; }
+  // LM steps that ended at the hard bound on td (SmootherConfig::time_offset_bound_s).
+  std::uint64_t time_offset_clamps() const noexcept { return td_clamps_.load(std::memory_order_relaxed); }
   // Estimator thread only (tests, diagnostics).
   const core::SlidingWindowSmoother& smoother() const { return smoother_; }
   const core::SmootherUpdate& last_update() const { return last_update_; }
@@ -212,6 +214,7 @@ class VisualInertialEstimator final : public SampleSink, public WheelSpeedObserv
 
   std::atomic<std::int64_t> init_time_ns_{-1};
   std::atomic<std::int64_t> td_ns_{0}, td_sigma_ns_{0};  // the smoother's, after each frame
+  std::atomic<std::uint64_t> td_clamps_{0};
   std::atomic<std::uint8_t> reset_count_{0};
   std::atomic<std::int64_t> reset_after_ns_{INT64_MAX};  // INT64_MAX: no request
   std::atomic<std::uint64_t> commanded_resets_{0};

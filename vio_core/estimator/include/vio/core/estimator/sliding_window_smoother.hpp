@@ -156,6 +156,8 @@ class SlidingWindowSmoother {
   // or the online estimate with its marginal standard deviation (0 when not estimated).
   double time_offset_s() const { return td_s_; }
   double time_offset_sigma_s() const { return td_sigma_s_; }
+  // LM steps whose td ended at the edge of the calibration's td +- time_offset_bound_s.
+  std::uint64_t time_offset_clamps() const { return td_clamps_; }
 
  private:
   using Matrix6d = Eigen::Matrix<double, 6, 6>;
@@ -252,6 +254,9 @@ class SlidingWindowSmoother {
   std::array<Vector6d, kMaxWindowFrames> H_pose_td_{}, H_pose_td_direct_{};
   double H_td_td_ = 0.0, H_td_td_direct_ = 0.0, b_td_ = 0.0, b_td_direct_ = 0.0;
   double td_backup_s_ = 0.0;
+  double td_min_s_ = 0.0;  // the hard bound on td (SmootherConfig::time_offset_bound_s)
+  double td_max_s_ = 0.0;
+  std::uint64_t td_clamps_ = 0;
   Eigen::MatrixXd H_fixed_;  // prior and IMU factors
   Eigen::VectorXd b_fixed_;
   std::array<ReprojectionTarget, 2 * kMaxWindowFrames> targets_;

@@ -32,6 +32,11 @@ struct SmootherConfig {
   // starting from the calibration's td with this standard deviation (sliding_window_smoother.hpp).
   bool estimate_time_offset = false;
   double time_offset_sigma_s = 0.02;
+  // Hard bound: td stays within the calibration's td +- this. The prior bounds td only softly; on a
+  // motion that barely excites it (a straight drive) or with bad tracks it could wander to tens of
+  // ms, where the gyro prediction of the front end and every frame's pose carry the error. A step
+  // that would leave the interval ends at its edge (counted: time_offset_clamps()).
+  double time_offset_bound_s = 0.05;
   // Wheeled robots: the lateral and vertical velocity of the axle are about zero (non_holonomic_factor.hpp).
   NonHolonomicConfig non_holonomic;
   // Wheeled robots with wheel odometry: the axle's forward speed (wheel_speed_factor.hpp), fed by
