@@ -42,8 +42,8 @@ InboundCanReceiverConfig inbound_can_config(const FirmwareConfig& config, bool f
   c.commands = config.can.commands;
   c.wheel_speed = config.can.wheel_speed;
   c.thread.name = "vio-can-rx";
-  c.thread.cpu = config.threads.publisher.cpu;
-  c.thread.fifo_priority = fifo && config.threads.publisher.priority > 1 ? config.threads.publisher.priority - 1 : 0;
+  c.thread.cpu = config.threads.can_rx.cpu;
+  c.thread.fifo_priority = fifo ? config.threads.can_rx.priority : 0;
   return c;
 }
 

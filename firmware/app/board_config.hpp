@@ -21,10 +21,8 @@ SensorPipelineConfig pipeline_config(const FirmwareConfig& config, bool fifo);
 // pose group when can.fd.
 PoseCanConfig pose_can_config(const FirmwareConfig& config);
 
-// can.* -> the CAN receive thread (vio-can-rx): base id, can.commands, can.wheel_speed. threads.* has no
-// slot of its own for it: it shares the publisher's CPU (threads.publisher.cpu) one SCHED_FIFO priority
-// below the publisher (it sleeps in receive() and wakes for a few frames per second; the publisher's
-// IMU-to-CAN path must not wait for it); fifo = false leaves it SCHED_OTHER like the others.
+// can.* -> the CAN receive thread (vio-can-rx): base id, can.commands, can.wheel_speed; placed as
+// threads.can_rx says; fifo = false leaves it SCHED_OTHER like the others.
 InboundCanReceiverConfig inbound_can_config(const FirmwareConfig& config, bool fifo);
 
 // Pins / prioritises the calling thread (the health thread) as threads.health says. Returns an

@@ -34,6 +34,25 @@ TEST(BoardConfig, ThreadsFromTheConfigAndNoFifoAtMaxSpeed) {
   EXPECT_EQ(d.imu_thread.cpu, -1);
 }
 
+TEST(BoardConfig, CanReceiveThreadFromThreadsCanRx) {
+  FirmwareConfig c;
+  c.can.base_id = 0x400;
+  c.threads.publisher = {3, 78};
+  c.threads.can_rx = {2, 40};
+  const auto paced = vio::firmware::inbound_can_config(c, true);
+  EXPECT_EQ(paced.thread.name, "vio-can-rx");
+  EXPECT_EQ(paced.thread.cpu, 2);
+  EXPECT_EQ(paced.thread.fifo_priority, 40);
+  EXPECT_EQ(paced.base_id, 0x400U);
+  const auto max_speed = vio::firmware::inbound_can_config(c, false);
+  EXPECT_EQ(max_speed.thread.cpu, 2);
+  EXPECT_EQ(max_speed.thread.fifo_priority, 0);
+  // Default: one below the publisher's default, on any CPU.
+  const auto d = vio::firmware::inbound_can_config(FirmwareConfig{}, true);
+  EXPECT_EQ(d.thread.fifo_priority, 77);
+  EXPECT_EQ(d.thread.cpu, -1);
+}
+
 TEST(BoardConfig, CanRatesBecomeEpochDividers) {
   const vio::firmware::PoseCanConfig d = vio::firmware::pose_can_config(FirmwareConfig{});
   const vio::firmware::PoseCanConfig encoder_default;

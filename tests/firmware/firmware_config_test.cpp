@@ -296,7 +296,7 @@ TEST(FirmwareConfig, ErrorsNameKeyLineAndExpectation) {
   has(error_of(kReplay + "can: {interface: abcdefghijklmnop}\n"), "'can.interface': expected at most 15 characters");
   has(error_of(kReplay + "estimator: {frontend: {illumination: {mode: gamma}}}\n"),
       "'estimator.frontend.illumination.mode': expected one of clahe, histogram, none, got 'gamma'");
-  has(error_of(kReplay + "threads: [1, 2]\n"), "'threads': expected a mapping of the keys imu, camera, frontend, estimator, publisher, health");
+  has(error_of(kReplay + "threads: [1, 2]\n"), "'threads': expected a mapping of the keys imu, camera, frontend, estimator, publisher, can_rx, health");
   has(error_of(kReplay + "can: {enabled: true, enabled: false}\n"), "'can.enabled': key appears twice");
   has(error_of("sensors: {camera: {driver: replay}, imu: {driver: replay, axis_map: [x, y]}}\n"),
       "'sensors.imu.axis_map': expected a list of 3 sensor axes");

@@ -37,6 +37,7 @@ threads:
   # 6 cores: 0-1 Linux and the health thread; 2 estimator, 3 front end, 4 camera, 5 IMU + publisher.
   imu:       {cpu: 5, priority: 80}
   publisher: {cpu: 5, priority: 78}
+  can_rx:    {cpu: 5, priority: 77}
   camera:    {cpu: 4, priority: 70}
   frontend:  {cpu: 3, priority: 65}
   estimator: {cpu: 2, priority: 60}

@@ -44,6 +44,7 @@ threads:
   # IMU-to-CAN path). Add isolcpus=1-3 nohz_full=1-3 to /boot/firmware/cmdline.txt to keep others off.
   imu:       {cpu: 3, priority: 80}
   publisher: {cpu: 3, priority: 78}
+  can_rx:    {cpu: 3, priority: 77}
   camera:    {cpu: 2, priority: 70}
   frontend:  {cpu: 1, priority: 65}
   estimator: {cpu: 1, priority: 60}

@@ -524,6 +524,7 @@ std::vector<Field> make_table() {
   add_thread(t, "frontend", &ThreadsConfig::frontend);
   add_thread(t, "estimator", &ThreadsConfig::estimator);
   add_thread(t, "publisher", &ThreadsConfig::publisher);
+  add_thread(t, "can_rx", &ThreadsConfig::can_rx);
   add_thread(t, "health", &ThreadsConfig::health);
   // can
   t.push_back(boolean("can.enabled", [](F& c) -> bool& { return c.can.enabled; }));

@@ -87,6 +87,9 @@ struct ThreadsConfig {
   ThreadPlacement frontend{-1, 65};
   ThreadPlacement estimator{-1, 60};
   ThreadPlacement publisher{-1, 78};
+  // The CAN receive thread (commands, wheel speeds): below the publisher, whose IMU-to-CAN path must
+  // never wait for it; it sleeps in receive() and wakes for each received frame (50 Hz of wheel speeds).
+  ThreadPlacement can_rx{-1, 77};
   ThreadPlacement health{-1, 0};
 };
 
