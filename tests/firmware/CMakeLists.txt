@@ -88,7 +88,6 @@ target_compile_definitions(can_commands_test PRIVATE $<$<BOOL:${CMAKE_CROSSCOMPI
 # acks in the --can-log output, ResetCounter, the trajectory, the statistics; a bad --can-in log.
 vio_add_test(can_command_replay_test LABELS e2e SOURCES can_command_replay_test.cpp
   LIBS vio::firmware_can vio::tools_sim TIMEOUT 900)
-target_include_directories(can_command_replay_test PRIVATE ${PROJECT_SOURCE_DIR}/tests/support)
 add_dependencies(can_command_replay_test vio-firmware)
 target_compile_definitions(can_command_replay_test PRIVATE VIO_FIRMWARE_BIN="$<TARGET_FILE:vio-firmware>"
   $<$<BOOL:${CMAKE_CROSSCOMPILING}>:VIO_CROSSCOMPILING=1>)
@@ -96,7 +95,6 @@ target_compile_definitions(can_command_replay_test PRIVATE VIO_FIRMWARE_BIN="$<T
 # Wheel odometry end to end: vio-sim's VIO_WheelSpeed log through --can-in into the smoother.
 vio_add_test(wheel_speed_replay_test LABELS e2e SOURCES wheel_speed_replay_test.cpp
   LIBS vio::tools_sim vio::core_trajectory TIMEOUT 900)
-target_include_directories(wheel_speed_replay_test PRIVATE ${PROJECT_SOURCE_DIR}/tests/support)
 add_dependencies(wheel_speed_replay_test vio-firmware)
 target_compile_definitions(wheel_speed_replay_test PRIVATE VIO_FIRMWARE_BIN="$<TARGET_FILE:vio-firmware>"
   $<$<BOOL:${CMAKE_CROSSCOMPILING}>:VIO_CROSSCOMPILING=1>)
@@ -124,7 +122,6 @@ vio_add_test(run_stats_test LABELS unit SOURCES run_stats_test.cpp LIBS vio::fir
 vio_add_test(sd_notify_test LABELS unit SOURCES sd_notify_test.cpp LIBS vio::firmware_health)
 # The vio-firmware process: signals, systemd notifications on a socket of the test, exit codes.
 vio_add_test(firmware_process_test LABELS unit SOURCES firmware_process_test.cpp TIMEOUT 120)
-target_include_directories(firmware_process_test PRIVATE ${PROJECT_SOURCE_DIR}/tests/support)
 add_dependencies(firmware_process_test vio-firmware)
 target_compile_definitions(firmware_process_test PRIVATE VIO_FIRMWARE_BIN="$<TARGET_FILE:vio-firmware>"
   VIO_SOURCE_DIR="${PROJECT_SOURCE_DIR}" VIO_SHARED_DATA_DIR="${PROJECT_SOURCE_DIR}/../shared/data"
@@ -177,7 +174,6 @@ set_tests_properties(valgrind_memcheck_replay PROPERTIES LABELS "bench;valgrind"
 # compared exactly, and the recording replayed by vio-firmware.
 vio_add_test(sensor_recorder_test LABELS unit SOURCES sensor_recorder_test.cpp
   LIBS vio::firmware_app vio::firmware_pipeline vio::drivers_fake vio::drivers_replay vio::rt_alloc_guard TIMEOUT 180)
-target_include_directories(sensor_recorder_test PRIVATE ${PROJECT_SOURCE_DIR}/tests/support)
 add_dependencies(sensor_recorder_test vio-firmware)
 target_compile_definitions(sensor_recorder_test PRIVATE VIO_FIRMWARE_BIN="$<TARGET_FILE:vio-firmware>"
   $<$<BOOL:${CMAKE_CROSSCOMPILING}>:VIO_CROSSCOMPILING=1>)

@@ -14,6 +14,7 @@
 
 #include <Eigen/Geometry>
 
+#include "euroc_imu_noise.hpp"
 #include "replay_can_input.hpp"
 #include "vio/drivers/fake_can_bus.hpp"
 #include "vio/drivers/fake_clock.hpp"
@@ -35,16 +36,6 @@ constexpr std::uint32_t kBase = 0x300;
 constexpr double kYaw0 = 0.7;        // rad
 constexpr double kRoll = 0.1;        // rad, untouched by set origin
 constexpr double kYawRate = 0.4;     // rad/s about the world vertical
-
-core::ImuNoise euroc_noise() {
-  core::ImuNoise n;
-  n.gyro_noise_density = 1.6968e-4;
-  n.gyro_random_walk = 1.9393e-5;
-  n.accel_noise_density = 2.0e-3;
-  n.accel_random_walk = 3.0e-3;
-  n.rate_hz = 200.0;
-  return n;
-}
 
 // A body turning about the world vertical at kYawRate, rolled by kRoll, moving at a constant world
 // velocity: gyro and specific force are constant in the body frame.
@@ -124,8 +115,8 @@ struct Pair {
   drivers::FakeCanBus bus{clock, 8192};
   drivers::FakeCanBus ref_bus{clock, 8192};
   rt::LatestValue<StateSnapshot> channel;
-  PosePublisher pub{channel, euroc_noise(), &bus, PoseCanConfig{}};
-  PosePublisher ref{channel, euroc_noise(), &ref_bus, PoseCanConfig{}};
+  PosePublisher pub{channel, test::euroc_imu_noise(), &bus, PoseCanConfig{}};
+  PosePublisher ref{channel, test::euroc_imu_noise(), &ref_bus, PoseCanConfig{}};
   CanCommandQueue queue;
   std::vector<PublishedPose> poses, ref_poses;
 
@@ -219,7 +210,7 @@ TEST(CanCommands, SetOriginZeroesTheHeadingOfTheForwardAxis) {
   drivers::FakeClock clock;
   drivers::FakeCanBus bus{clock, 8192};
   rt::LatestValue<StateSnapshot> channel;
-  PosePublisher pub{channel, euroc_noise(), &bus, PoseCanConfig{}};
+  PosePublisher pub{channel, test::euroc_imu_noise(), &bus, PoseCanConfig{}};
   CanCommandQueue queue;
   pub.connect_commands(queue, nullptr, 1'000'000'000, Eigen::Vector3d::UnitZ());
   // Columns: body x -> world up, body y -> world -y, body z -> world x; then 2 deg of tilt, then a
@@ -294,7 +285,7 @@ TEST(CanCommands, SetOriginIsRejectedWithoutAValidPose) {
   drivers::FakeClock clock;
   drivers::FakeCanBus bus(clock, 8192);
   rt::LatestValue<StateSnapshot> channel;
-  PosePublisher pub(channel, euroc_noise(), &bus, PoseCanConfig{});
+  PosePublisher pub(channel, test::euroc_imu_noise(), &bus, PoseCanConfig{});
   CanCommandQueue queue;
   pub.connect_commands(queue, nullptr);
   std::uint64_t k = 0;
@@ -360,7 +351,7 @@ TEST(CanCommands, ResetUnknownAndMalformedAreAnswered) {
   drivers::FakeCanBus bus(clock, 8192);
   rt::LatestValue<StateSnapshot> channel;
   channel.publish(start_state());
-  PosePublisher pub(channel, euroc_noise(), &bus, PoseCanConfig{});
+  PosePublisher pub(channel, test::euroc_imu_noise(), &bus, PoseCanConfig{});
   CanCommandQueue queue;
   CountingReset taking(true);
   pub.connect_commands(queue, &taking);
@@ -411,7 +402,7 @@ TEST(CanCommands, CommandsWaitForTheirTimeWithinTheHoldBound) {
   channel.publish(start_state());
   drivers::FakeClock clock;
   drivers::FakeCanBus bus(clock, 8192);
-  PosePublisher pub(channel, euroc_noise(), &bus, PoseCanConfig{});
+  PosePublisher pub(channel, test::euroc_imu_noise(), &bus, PoseCanConfig{});
   CanCommandQueue queue;
   pub.connect_commands(queue, nullptr, 1'000'000'000);
   ASSERT_TRUE(queue.push(command(10 * kDt, 9, 1)));  // exactly at epoch 10: acts at 11
@@ -423,7 +414,7 @@ TEST(CanCommands, CommandsWaitForTheirTimeWithinTheHoldBound) {
   pub.on_imu(turning(12 * kDt, 12), 0);
   EXPECT_EQ(drain(bus).acks.size(), 1U);
 
-  PosePublisher no_bus(channel, euroc_noise(), nullptr, PoseCanConfig{});
+  PosePublisher no_bus(channel, test::euroc_imu_noise(), nullptr, PoseCanConfig{});
   CanCommandQueue q2;
   no_bus.connect_commands(q2, nullptr);
   ASSERT_TRUE(q2.push(command(0, VIO_CAN_COMMAND_SET_ORIGIN, 3)));
@@ -438,7 +429,7 @@ TEST(CanCommands, HandlingCommandsAllocatesNothing) {
   drivers::FakeCanBus bus(clock, 8192);
   rt::LatestValue<StateSnapshot> channel;
   channel.publish(start_state());
-  PosePublisher pub(channel, euroc_noise(), &bus, PoseCanConfig{});
+  PosePublisher pub(channel, test::euroc_imu_noise(), &bus, PoseCanConfig{});
   CanCommandQueue queue;
   CountingReset reset(true);
   pub.connect_commands(queue, &reset);
@@ -583,7 +574,7 @@ TEST(InboundCanReceiver, DisabledInputsAreIgnoredAndCounted) {
   rt::LatestValue<StateSnapshot> channel;
   channel.publish(start_state());
   drivers::FakeCanBus out(clock, 4096);
-  PosePublisher pub(channel, euroc_noise(), &out, PoseCanConfig{});
+  PosePublisher pub(channel, test::euroc_imu_noise(), &out, PoseCanConfig{});
   pub.connect_commands(queue, nullptr);
   pub.on_imu(turning(clock.now_ns() + kDt, 1), 0);
   EXPECT_EQ(drain(out).acks.size(), 0U);
@@ -670,7 +661,7 @@ TEST(InboundCanReceiver, ReceiverAndPublisherThreadsHandOverEveryCommand) {
   cfg.receive_timeout_ns = 1'000'000;
   InboundCanReceiver rx(bus, queue, cfg);
   rt::LatestValue<StateSnapshot> channel;
-  PosePublisher pub(channel, euroc_noise(), &bus, PoseCanConfig{});
+  PosePublisher pub(channel, test::euroc_imu_noise(), &bus, PoseCanConfig{});
   CountingReset reset(true);
   pub.connect_commands(queue, &reset);
   constexpr int kCommands = 200;

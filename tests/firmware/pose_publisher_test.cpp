@@ -7,6 +7,7 @@
 
 #include <cmath>
 
+#include "euroc_imu_noise.hpp"
 #include "vio/drivers/fake_can_bus.hpp"
 #include "vio/drivers/fake_clock.hpp"
 #include "vio/rt/alloc_guard.hpp"
@@ -20,16 +21,6 @@ hal::ImuSample at_rest(std::int64_t t_ns, std::uint64_t seq) {
   s.seq = seq;
   s.accel_mps2 = {0.0, 0.0, 9.81};  // level, at rest: specific force +g along +z
   return s;
-}
-
-core::ImuNoise euroc_noise() {
-  core::ImuNoise n;
-  n.gyro_noise_density = 1.6968e-4;
-  n.gyro_random_walk = 1.9393e-5;
-  n.accel_noise_density = 2.0e-3;
-  n.accel_random_walk = 3.0e-3;
-  n.rate_hz = 200.0;
-  return n;
 }
 
 StateSnapshot level_state(std::int64_t t_ns, std::array<double, 3> p, std::uint8_t reset_counter) {
@@ -49,7 +40,7 @@ TEST(PosePublisher, EpochPerSampleAndStateTakeOver) {
   drivers::FakeClock clock;
   drivers::FakeCanBus bus(clock, 4096);
   rt::LatestValue<StateSnapshot> channel;
-  PosePublisher pub(channel, euroc_noise(), &bus, PoseCanConfig{});
+  PosePublisher pub(channel, test::euroc_imu_noise(), &bus, PoseCanConfig{});
 
   for (std::uint64_t k = 0; k < 10; ++k) pub.on_imu(at_rest(static_cast<std::int64_t>(k) * kDt, k), 0);
   auto st = pub.stats();
@@ -94,7 +85,7 @@ TEST(PosePublisher, EpochPerSampleAndStateTakeOver) {
 // counts at once.
 TEST(PosePublisher, StateAheadOfTheSampleWaitsForItsTime) {
   rt::LatestValue<StateSnapshot> channel;
-  PosePublisher pub(channel, euroc_noise(), nullptr, PoseCanConfig{});
+  PosePublisher pub(channel, test::euroc_imu_noise(), nullptr, PoseCanConfig{});
   StateSnapshot first = level_state(0, {1.0, 0.0, 0.0}, 0);
   first.status = EstimatorStatus::tracking;
   channel.publish(first);
@@ -117,7 +108,7 @@ TEST(PosePublisher, StateAheadOfTheSampleWaitsForItsTime) {
 // Samples at full scale are not propagated: the pose holds over them, and tracking is not claimed.
 TEST(PosePublisher, SaturatedSamplesHoldThePoseAndAreNotTracking) {
   rt::LatestValue<StateSnapshot> channel;
-  PosePublisher pub(channel, euroc_noise(), nullptr, PoseCanConfig{}, false, core::ImuRange{34.9, 156.9});
+  PosePublisher pub(channel, test::euroc_imu_noise(), nullptr, PoseCanConfig{}, false, core::ImuRange{34.9, 156.9});
   StateSnapshot s = level_state(0, {0.0, 0.0, 0.0}, 0);
   s.status = EstimatorStatus::tracking;
   channel.publish(s);
@@ -145,7 +136,7 @@ TEST(PosePublisher, FullBusIsCountedNeverWaitedFor) {
   drivers::FakeCanBus bus(clock, 4096);
   bus.set_tx_queue_full(true);
   rt::LatestValue<StateSnapshot> channel;
-  PosePublisher pub(channel, euroc_noise(), &bus, PoseCanConfig{});
+  PosePublisher pub(channel, test::euroc_imu_noise(), &bus, PoseCanConfig{});
   for (std::uint64_t k = 0; k < 8; ++k) pub.on_imu(at_rest(static_cast<std::int64_t>(k) * kDt, k), 0);
   const auto st = pub.stats();
   EXPECT_EQ(st.epochs, 8U);

@@ -19,6 +19,7 @@
 #include <vector>
 
 #include "child_process.hpp"
+#include "euroc_imu_noise.hpp"
 #include "recording_layout.hpp"
 #include "replay_calibration.hpp"
 #include "vio/drivers/fake_camera.hpp"
@@ -87,11 +88,7 @@ vio::firmware::ReplayCalibration test_calibration() {
   c.cam0.T_i_c = Eigen::Translation3d(0.05, -0.02, 0.01) *
                  Eigen::AngleAxisd(0.3, Eigen::Vector3d(1.0, 2.0, 3.0).normalized());
   c.cam0.rate_hz = 20.0;
-  c.imu.gyro_noise_density = 1.6968e-4;
-  c.imu.gyro_random_walk = 1.9393e-5;
-  c.imu.accel_noise_density = 2.0e-3;
-  c.imu.accel_random_walk = 3.0e-3;
-  c.imu.rate_hz = 200.0;
+  c.imu = vio::test::euroc_imu_noise();
   return c;
 }
 

@@ -97,8 +97,7 @@ add_executable(firmware_live_hil_test firmware_live_hil_test.cpp)
 vio_target_defaults(firmware_live_hil_test)
 target_link_libraries(firmware_live_hil_test PRIVATE
   vio::drivers_hid_imu vio::drivers_replay GTest::gtest GTest::gtest_main Threads::Threads)
-target_include_directories(firmware_live_hil_test PRIVATE ${PROJECT_SOURCE_DIR}/tests/support
-  ${PROJECT_SOURCE_DIR}/firmware/can/include)  # vio_can.h: decode VIO_State from candump
+target_include_directories(firmware_live_hil_test PRIVATE ${PROJECT_SOURCE_DIR}/firmware/can/include)  # vio_can.h: decode VIO_State from candump
 add_dependencies(firmware_live_hil_test vio-firmware)
 add_test(NAME hil.firmware_live
   COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/run-guest.sh

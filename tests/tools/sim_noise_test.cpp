@@ -5,6 +5,7 @@
 
 #include <gtest/gtest.h>
 
+#include "euroc_imu_noise.hpp"
 #include "vio/tools/sim/imu_synthesis.hpp"
 
 namespace vio::tools {
@@ -57,10 +58,8 @@ double stddev(const std::vector<double>& v) {
   return std::sqrt(var / static_cast<double>(v.size() - 1));
 }
 
-core::ImuNoise euroc() { return {1.6968e-4, 1.9393e-5, 2.0e-3, 3.0e-3, kRateHz}; }
-
 TEST(SimNoise, WhiteNoiseStdIsDensityOverSqrtDt) {
-  core::ImuNoise n = euroc();
+  core::ImuNoise n = test::euroc_imu_noise();
   n.gyro_random_walk = 0.0;
   n.accel_random_walk = 0.0;
   const Series s = generate(n, 200'000, 11);
@@ -71,7 +70,7 @@ TEST(SimNoise, WhiteNoiseStdIsDensityOverSqrtDt) {
 }
 
 TEST(SimNoise, BiasRandomWalkStepIsRandomWalkTimesSqrtDt) {
-  const core::ImuNoise n = euroc();
+  const core::ImuNoise n = test::euroc_imu_noise();
   const Series s = generate(n, 200'000, 12);
   for (int a = 0; a < 3; ++a) {
     EXPECT_NEAR(stddev(s.gyro_bias_step[a]) / (n.gyro_random_walk * std::sqrt(kDt)), 1.0, 0.01);
@@ -80,7 +79,7 @@ TEST(SimNoise, BiasRandomWalkStepIsRandomWalkTimesSqrtDt) {
 }
 
 TEST(SimNoise, AllanDeviationAtOneSecondMatchesSpec) {
-  const core::ImuNoise n = euroc();
+  const core::ImuNoise n = test::euroc_imu_noise();
   const std::size_t samples = static_cast<std::size_t>(3000.0 * kRateHz);  // 50 min of data
   const Series s = generate(n, samples, 13);
   const std::size_t m = static_cast<std::size_t>(kRateHz);  // tau = 1 s
@@ -97,7 +96,7 @@ TEST(SimNoise, AllanDeviationAtOneSecondMatchesSpec) {
 }
 
 TEST(SimNoise, SameSeedSameSequenceDifferentSeedDifferent) {
-  const Series a = generate(euroc(), 1000, 5), b = generate(euroc(), 1000, 5), c = generate(euroc(), 1000, 6);
+  const Series a = generate(test::euroc_imu_noise(), 1000, 5), b = generate(test::euroc_imu_noise(), 1000, 5), c = generate(test::euroc_imu_noise(), 1000, 6);
   EXPECT_EQ(a.gyro[0], b.gyro[0]);
   EXPECT_EQ(a.accel[2], b.accel[2]);
   EXPECT_NE(a.gyro[0], c.gyro[0]);

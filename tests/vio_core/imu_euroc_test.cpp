@@ -15,6 +15,7 @@
 
 #include <Eigen/Cholesky>
 
+#include "euroc_imu_noise.hpp"
 #include "imu_test_data.hpp"
 #include "vio/core/imu/imu_preintegrator.hpp"
 #include "vio/core/imu/imu_propagator.hpp"
@@ -29,17 +30,6 @@ using imu_test::GroundTruthState;
 namespace fs = std::filesystem;
 
 constexpr double kRadToDeg = 180.0 / M_PI;
-
-// ADIS16448 noise of EuRoC's euroc_micro_v101/mav0/imu0/sensor.yaml (the same sensor records V1_02).
-ImuNoise euroc_imu_noise() {
-  ImuNoise n;
-  n.gyro_noise_density = 1.6968e-04;
-  n.gyro_random_walk = 1.9393e-05;
-  n.accel_noise_density = 2.0e-3;
-  n.accel_random_walk = 3.0e-3;
-  n.rate_hz = 200.0;
-  return n;
-}
 
 double median(std::vector<double> v) {
   std::sort(v.begin(), v.end());
@@ -146,7 +136,7 @@ TEST(ImuEuroc, PreintegrationConsistentWithV102GroundTruth) {
   ASSERT_EQ(imu.size(), 7999U);  // 8000 lines with the header
   ASSERT_EQ(gt.size(), 3340U);
 
-  const ImuNoise datasheet = euroc_imu_noise();
+  const ImuNoise datasheet = test::euroc_imu_noise();
   ImuNoise inflated = datasheet;
   inflated.gyro_noise_density *= kNoiseInflation;
   inflated.accel_noise_density *= kNoiseInflation;
@@ -187,7 +177,7 @@ TEST(ImuEuroc, StaticInitializationAndDriftOnParkedV101) {
   ASSERT_GT(imu.size(), 900U);
   const std::vector<GroundTruthState> gt = imu_test::read_euroc_ground_truth(gt_file);
 
-  StaticInitializer init(StaticInitializerConfig{}, euroc_imu_noise());
+  StaticInitializer init(StaticInitializerConfig{}, test::euroc_imu_noise());
   std::size_t k = 0;
   for (; k < imu.size() && !init.initialized(); ++k) init.add(imu[k]);
   ASSERT_TRUE(init.initialized()) << "last window: accel-norm std " << init.last_window().accel_norm_std_mps2
@@ -223,7 +213,7 @@ TEST(ImuEuroc, StaticInitializationAndDriftOnParkedV101) {
   EXPECT_GE(r.time_to_initialize_ns, 1'000'000'000 - 5'000'000);  // window_s = 1 s
 
   // Dead reckoning from the initial state over the rest of the parked excerpt.
-  ImuPropagator prop(euroc_imu_noise());
+  ImuPropagator prop(test::euroc_imu_noise());
   prop.reset(r.state, r.bias, r.covariance);
   prop.add(imu[k - 1]);  // the sample at the state time
   for (; k < imu.size(); ++k) {

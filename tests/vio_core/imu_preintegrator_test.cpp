@@ -10,6 +10,7 @@
 
 #include <Eigen/Cholesky>
 
+#include "euroc_imu_noise.hpp"
 #include "vio/core/imu/imu_preintegrator.hpp"
 #include "vio/core/imu/so3.hpp"
 
@@ -17,16 +18,6 @@ namespace vio::core {
 namespace {
 
 constexpr int64_t kSecNs = 1'000'000'000;
-
-ImuNoise euroc_noise() {
-  ImuNoise n;
-  n.gyro_noise_density = 1.6968e-04;
-  n.gyro_random_walk = 1.9393e-05;
-  n.accel_noise_density = 2.0e-3;
-  n.accel_random_walk = 3.0e-3;
-  n.rate_hz = 200.0;
-  return n;
-}
 
 // Closed form of int_0^T Exp(W t) dt and int_0^T (T - t) Exp(W t) dt for W = [w]x.
 void closed_form(const Eigen::Vector3d& w, double T, Eigen::Matrix3d& int_exp,
@@ -56,7 +47,7 @@ ConstantMotionError constant_motion_error(int64_t sample_period_ns) {
   bias.accel_mps2 = {0.1, 0.05, -0.2};
   const int64_t t0 = 1000 * kSecNs + 1'234'567;   // off-sample
   const int64_t t1 = t0 + kSecNs + 3'210'987;     // off-sample, ~1.003 s later
-  ImuPreintegrator pre(euroc_noise());
+  ImuPreintegrator pre(test::euroc_imu_noise());
   pre.reset(t0, t1, bias);
   for (int64_t t = 1000 * kSecNs - sample_period_ns; t <= t1 + sample_period_ns;
        t += sample_period_ns) {
@@ -98,7 +89,7 @@ TEST(ImuPreintegrator, BoundaryInterpolationExactForLinearRate) {
   const int64_t period = 5'000'000;
   for (int64_t t_start : {int64_t{100'000'000}, int64_t{101'700'000}}) {  // on-sample, off-sample
     const int64_t t_end = t_start + 612'345'678;
-    ImuPreintegrator pre(euroc_noise());
+    ImuPreintegrator pre(test::euroc_imu_noise());
     pre.reset(t_start, t_end, ImuBias{});
     int integrated = 0;
     for (int64_t t = 0; t <= 2 * kSecNs; t += period) {
@@ -138,14 +129,14 @@ TEST(ImuPreintegrator, StreamingAcrossResetEqualsFreshInterval) {
   const int64_t t2 = 2'000'000'000;  // on a sample
   ImuBias b;
   b.gyro_rps = {0.01, 0.0, -0.01};
-  ImuPreintegrator streaming(euroc_noise());
+  ImuPreintegrator streaming(test::euroc_imu_noise());
   streaming.reset(0, t1, b);
   std::size_t k = 0;
   for (; k < ms.size() && !streaming.complete(); ++k) streaming.add(ms[k]);
   ASSERT_TRUE(streaming.complete());
   streaming.reset(t1, t2, b);
   for (; k < ms.size() && !streaming.complete(); ++k) streaming.add(ms[k]);
-  ImuPreintegrator fresh(euroc_noise());
+  ImuPreintegrator fresh(test::euroc_imu_noise());
   fresh.reset(t1, t2, b);
   for (const ImuMeasurement& m : ms) fresh.add(m);
   ASSERT_TRUE(streaming.complete());
@@ -158,7 +149,7 @@ TEST(ImuPreintegrator, StreamingAcrossResetEqualsFreshInterval) {
 }
 
 TEST(ImuPreintegrator, RejectsBadInputWithoutCorruptingState) {
-  ImuPreintegrator pre(euroc_noise());
+  ImuPreintegrator pre(test::euroc_imu_noise());
   EXPECT_FALSE(pre.reset(10, 10, ImuBias{}));
   EXPECT_EQ(pre.add({5, Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero()}),
             ImuFeedStatus::kStartNotCovered);
@@ -178,12 +169,12 @@ TEST(ImuPreintegrator, RejectsBadInputWithoutCorruptingState) {
             ImuFeedStatus::kAfterEnd);
   EXPECT_TRUE(pre.delta_v().allFinite());
   // A start that no sample precedes cannot be covered.
-  ImuPreintegrator late(euroc_noise());
+  ImuPreintegrator late(test::euroc_imu_noise());
   late.reset(100, 200, ImuBias{});
   EXPECT_EQ(late.add({150, Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero()}),
             ImuFeedStatus::kStartNotCovered);
   EXPECT_FALSE(late.complete());
-  ImuNoise bad = euroc_noise();
+  ImuNoise bad = test::euroc_imu_noise();
   bad.accel_noise_density = -1.0;
   EXPECT_THROW(ImuPreintegrator{bad}, std::invalid_argument);
 }
@@ -205,7 +196,7 @@ double block_error(const Eigen::MatrixXd& analytic, const Eigen::MatrixXd& numer
 }
 
 struct JacobianFixture {
-  ImuPreintegrator pre{euroc_noise()};
+  ImuPreintegrator pre{test::euroc_imu_noise()};
   NavState xi;
   NavState xj;
   ImuBias bias;
@@ -281,7 +272,7 @@ TEST(ImuPreintegrator, BiasJacobiansMatchReintegration) {
   b0.gyro_rps = {0.01, 0.02, -0.03};
   b0.accel_mps2 = {0.1, -0.1, 0.05};
   auto integrate = [&](const ImuBias& b) {
-    ImuPreintegrator p(euroc_noise());
+    ImuPreintegrator p(test::euroc_imu_noise());
     p.reset(12'345'678, 912'345'678, b);
     for (const ImuMeasurement& m : ms) p.add(m);
     EXPECT_TRUE(p.complete());
@@ -340,7 +331,7 @@ TEST(ImuPreintegrator, BiasJacobiansMatchReintegration) {
 // Monte Carlo: white noise of density sigma sampled at the IMU rate (discrete sigma / sqrt(dt)), the
 // residual of the true states under the propagated covariance must be chi^2 with 9 DoF.
 TEST(ImuPreintegrator, CovarianceMatchesMonteCarlo) {
-  const ImuNoise noise = euroc_noise();
+  const ImuNoise noise = test::euroc_imu_noise();
   const int64_t period = 5'000'000;
   const double dt = 5e-3;
   const std::vector<ImuMeasurement> truth = random_motion(0, kSecNs, period, 17);

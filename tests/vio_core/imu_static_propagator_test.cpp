@@ -8,6 +8,7 @@
 
 #include <Eigen/Eigenvalues>
 
+#include "euroc_imu_noise.hpp"
 #include "vio/core/imu/imu_preintegrator.hpp"
 #include "vio/core/imu/imu_propagator.hpp"
 #include "vio/core/imu/so3.hpp"
@@ -16,16 +17,6 @@
 
 namespace vio::core {
 namespace {
-
-ImuNoise test_noise() {
-  ImuNoise n;
-  n.gyro_noise_density = 1.6968e-04;
-  n.gyro_random_walk = 1.9393e-05;
-  n.accel_noise_density = 2.0e-3;
-  n.accel_random_walk = 3.0e-3;
-  n.rate_hz = 200.0;
-  return n;
-}
 
 // A body at rest with orientation R_w_i: gyro = bias + noise, accel = R^T (-g_w) + bias + noise.
 ImuMeasurement still_sample(int64_t t_ns, const Eigen::Matrix3d& R_w_i, const ImuBias& b,
@@ -44,7 +35,7 @@ TEST(StaticInitializer, InitialisesAfterOneSecondOfStillness) {
   const Eigen::Matrix3d R = so3_exp(Eigen::Vector3d(0.3, -0.2, 1.4));  // yaw 1.4 rad: lost, by design
   ImuBias b;
   b.gyro_rps = {0.01, -0.03, 0.08};
-  StaticInitializer init(StaticInitializerConfig{}, test_noise());
+  StaticInitializer init(StaticInitializerConfig{}, test::euroc_imu_noise());
   StaticInitStatus st = StaticInitStatus::kCollecting;
   int64_t t = 5'000'000'000;
   while (st != StaticInitStatus::kInitialized && t < 10'000'000'000) {
@@ -80,7 +71,7 @@ TEST(StaticInitializer, RejectsMotionVibrationAndGaps) {
   std::mt19937 rng(2);
   ImuBias b;
   {
-    StaticInitializer init(StaticInitializerConfig{}, test_noise());
+    StaticInitializer init(StaticInitializerConfig{}, test::euroc_imu_noise());
     for (int64_t t = 0; t < 3'000'000'000; t += 5'000'000) {
       ImuMeasurement m = still_sample(t, Eigen::Matrix3d::Identity(), b, rng, 0.05);
       m.gyro_rps += Eigen::Vector3d(0.0, 0.0, 0.3);  // 17 deg/s turn
@@ -90,7 +81,7 @@ TEST(StaticInitializer, RejectsMotionVibrationAndGaps) {
     EXPECT_NEAR(init.last_window().gyro_mean_rps.norm(), 0.3, 0.01);
   }
   {
-    StaticInitializer init(StaticInitializerConfig{}, test_noise());
+    StaticInitializer init(StaticInitializerConfig{}, test::euroc_imu_noise());
     for (int64_t t = 0; t < 3'000'000'000; t += 5'000'000) {
       init.add(still_sample(t, Eigen::Matrix3d::Identity(), b, rng, 0.6));
     }
@@ -99,7 +90,7 @@ TEST(StaticInitializer, RejectsMotionVibrationAndGaps) {
   }
   {
     // 0.9 s still, a 100 ms dropout, then 0.9 s still: no window spans 1 s without a gap.
-    StaticInitializer init(StaticInitializerConfig{}, test_noise());
+    StaticInitializer init(StaticInitializerConfig{}, test::euroc_imu_noise());
     for (int64_t t = 0; t < 900'000'000; t += 5'000'000) {
       init.add(still_sample(t, Eigen::Matrix3d::Identity(), b, rng, 0.05));
     }
@@ -116,12 +107,12 @@ TEST(StaticInitializer, BadConfigurationNamesTheField) {
   StaticInitializerConfig c;
   c.window_s = 0.0;
   try {
-    StaticInitializer init(c, test_noise());
+    StaticInitializer init(c, test::euroc_imu_noise());
     FAIL() << "expected std::invalid_argument";
   } catch (const std::invalid_argument& e) {
     EXPECT_NE(std::string(e.what()).find("window_s"), std::string::npos) << e.what();
   }
-  ImuNoise n = test_noise();
+  ImuNoise n = test::euroc_imu_noise();
   n.rate_hz = 0.0;
   EXPECT_THROW(StaticInitializer(StaticInitializerConfig{}, n), std::invalid_argument);
 }
@@ -140,16 +131,16 @@ TEST(ImuPropagator, AgreesWithPreintegrator) {
   x0.R_w_i = so3_exp(Eigen::Vector3d(0.2, 0.4, -1.0));
   x0.v_w = {1.0, -0.5, 0.2};
   x0.p_w = {3.0, 2.0, 1.0};
-  ImuPreintegrator pre(test_noise());
+  ImuPreintegrator pre(test::euroc_imu_noise());
   pre.reset(x0.t_ns, x0.t_ns + 800'000'000, b);
   // Without bias random walk the bias stays exactly known, so the 9x9 blocks must agree; with it
   // (prop_rw) the bias blocks grow by sigma_w^2 dt.
-  ImuNoise no_walk = test_noise();
+  ImuNoise no_walk = test::euroc_imu_noise();
   no_walk.gyro_random_walk = 0.0;
   no_walk.accel_random_walk = 0.0;
   ImuPropagator prop(no_walk);
   prop.reset(x0, b, Matrix15d::Zero());
-  ImuPropagator prop_rw(test_noise());
+  ImuPropagator prop_rw(test::euroc_imu_noise());
   prop_rw.reset(x0, b, Matrix15d::Zero());
   Eigen::Vector3d w(0.5, -0.3, 0.2);
   Eigen::Vector3d f(0.3, 0.1, 9.7);
@@ -182,7 +173,7 @@ TEST(ImuPropagator, AgreesWithPreintegrator) {
 TEST(ImuPropagator, InterpolatesStartAndRejectsBadSamples) {
   NavState x0;
   x0.t_ns = 1'002'500'000;  // between samples
-  ImuPropagator prop(test_noise());
+  ImuPropagator prop(test::euroc_imu_noise());
   prop.reset(x0, ImuBias{}, Matrix15d::Zero());
   const Eigen::Vector3d up(0.0, 0.0, kStandardGravityMps2);
   EXPECT_EQ(prop.add({1'000'000'000, Eigen::Vector3d::Zero(), up}), ImuPropagationStatus::kStored);
