@@ -94,26 +94,7 @@ inline FaultReplay replay_faulty(const fs::path& dir, SampleSink& estimator, rt:
   f.camera_error = camera.last_error();
   f.wall_s = static_cast<double>(rt::monotonic_now_ns() - wall0) * 1e-9;
 
-  const fs::path gt_path = dir / "mav0" / "state_groundtruth_estimate0" / "data.csv";
-  if (!fs::exists(gt_path)) return f;
-  const core::Trajectory gt = core::read_trajectory(gt_path);
-  core::Trajectory est;
-  for (const PublishedPose& q : f.r.poses) {
-    if (q.status == EstimatorStatus::initialising) continue;
-    core::StampedPose sp;
-    sp.t_ns = q.t_ns;
-    sp.position_m = Eigen::Vector3d(q.p_w_m[0], q.p_w_m[1], q.p_w_m[2]);
-    sp.orientation = Eigen::Quaterniond(q.q_w_i[3], q.q_w_i[0], q.q_w_i[1], q.q_w_i[2]);
-    est.poses.push_back(sp);
-  }
-  const core::MatchedTrajectories m = core::select_matches(gt, est, core::associate(gt, est));
-  f.r.matched = m.size();
-  if (m.size() < 10) return f;
-  const core::Similarity3 T = core::align_trajectories(m, core::AlignmentOptions{});
-  const core::AbsoluteErrors e = core::compute_absolute_errors(m, T);
-  f.r.ate_rmse_m = e.translation.rmse;
-  f.r.ate_max_m = e.translation.max;
-  f.r.length_m = core::trajectory_length_m(m.gt);
+  score_against_ground_truth(dir, f.r);
   return f;
 }
 

@@ -149,10 +149,21 @@ TEST(VisualInertialCameraInputFaults, WrongExtrinsicDegradesButDoesNotDiverge) {
   expect_common(rotated, 0.3);
   expect_common(inverted, 0.3);
   EXPECT_GT(rotated.f.r.ate_rmse_m, right.f.r.ate_rmse_m) << "a wrong extrinsic cannot help";
+  // The orientation the consumer gets is off by about the extrinsic's error: the window keeps the
+  // camera's attitude to the map and the body's attitude to gravity consistent through T_i_c, so a
+  // wrong T_i_c turns the published body orientation against the path it travels. Measured here:
+  // rotation ATE 9.2 deg rotated, 2.1 deg inverted, 0.6 deg right; on the 60 s corridor 10 deg about
+  // the camera's vertical gave 10.0 deg (0.5 deg right). This is the silent part of the fault: it is
+  // measured here, not detected (that needs online extrinsic refinement, issue 4).
+  EXPECT_LT(right.f.r.ate_rotation_rmse_deg, 2.0);
+  EXPECT_GT(rotated.f.r.ate_rotation_rmse_deg, right.f.r.ate_rotation_rmse_deg);
   fault_table_row("calibration: T_i_c rotated 10 deg / given inverted (T_c_i)",
-                  "no divergence: never lost, no reset, pose per sample; ATE < 0.3 m (right calibration < 0.1 m)",
-                  format("ATE rmse %.3f m rotated, %.3f m inverted, %.3f m right; resets %llu / %llu", rotated.f.r.ate_rmse_m,
-                         inverted.f.r.ate_rmse_m, right.f.r.ate_rmse_m,
+                  "no divergence: never lost, no reset, pose per sample; ATE < 0.3 m (right calibration < 0.1 m); "
+                  "not detected: the orientation is off by about the error (rotation ATE measured)",
+                  format("ATE rmse %.3f m / %.1f deg rotated, %.3f m / %.1f deg inverted, %.3f m / %.1f deg right; "
+                         "resets %llu / %llu",
+                         rotated.f.r.ate_rmse_m, rotated.f.r.ate_rotation_rmse_deg, inverted.f.r.ate_rmse_m,
+                         inverted.f.r.ate_rotation_rmse_deg, right.f.r.ate_rmse_m, right.f.r.ate_rotation_rmse_deg,
                          static_cast<unsigned long long>(rotated.counters.resets),
                          static_cast<unsigned long long>(inverted.counters.resets)));
 }

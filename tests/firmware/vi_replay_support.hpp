@@ -46,6 +46,7 @@ struct ReplayResult {
   SensorPipelineStats pipeline;
   double ate_rmse_m = -1.0;
   double ate_max_m = -1.0;
+  double ate_rotation_rmse_deg = -1.0;  // of the published orientation, after the same alignment
   double length_m = 0.0;
   std::size_t matched = 0;
   std::int64_t t_first_ns = 0;  // first IMU stamp of the dataset (fault ranges count from it)
@@ -55,6 +56,32 @@ inline double status_share(const PosePublisherStats& s, EstimatorStatus st) {
   std::uint64_t total = 0;
   for (std::uint64_t n : s.epochs_by_status) total += n;
   return total == 0 ? 0.0 : static_cast<double>(s.epochs_by_status[static_cast<std::size_t>(st)]) / static_cast<double>(total);
+}
+
+// The published poses (initialising ones left out) against the dataset's ground truth, if it has
+// one: ATE after the default alignment into r.
+inline void score_against_ground_truth(const fs::path& dir, ReplayResult& r) {
+  const fs::path gt_path = dir / "mav0" / "state_groundtruth_estimate0" / "data.csv";
+  if (!fs::exists(gt_path)) return;
+  const core::Trajectory gt = core::read_trajectory(gt_path);
+  core::Trajectory est;
+  for (const PublishedPose& q : r.poses) {
+    if (q.status == EstimatorStatus::initialising) continue;
+    core::StampedPose sp;
+    sp.t_ns = q.t_ns;
+    sp.position_m = Eigen::Vector3d(q.p_w_m[0], q.p_w_m[1], q.p_w_m[2]);
+    sp.orientation = Eigen::Quaterniond(q.q_w_i[3], q.q_w_i[0], q.q_w_i[1], q.q_w_i[2]);
+    est.poses.push_back(sp);
+  }
+  const core::MatchedTrajectories m = core::select_matches(gt, est, core::associate(gt, est));
+  r.matched = m.size();
+  if (m.size() < 10) return;
+  const core::Similarity3 T = core::align_trajectories(m, core::AlignmentOptions{});
+  const core::AbsoluteErrors e = core::compute_absolute_errors(m, T);
+  r.ate_rmse_m = e.translation.rmse;
+  r.ate_max_m = e.translation.max;
+  r.ate_rotation_rmse_deg = e.rotation.rmse;
+  r.length_m = core::trajectory_length_m(m.gt);
 }
 
 inline ReplayResult replay(const fs::path& dir, SampleSink& estimator, rt::LatestValue<StateSnapshot>& state,
@@ -89,26 +116,7 @@ inline ReplayResult replay(const fs::path& dir, SampleSink& estimator, rt::Lates
   r.publisher = publisher.stats();
   r.pipeline = pipeline.stats();
 
-  const fs::path gt_path = dir / "mav0" / "state_groundtruth_estimate0" / "data.csv";
-  if (!fs::exists(gt_path)) return r;
-  const core::Trajectory gt = core::read_trajectory(gt_path);
-  core::Trajectory est;
-  for (const PublishedPose& q : r.poses) {
-    if (q.status == EstimatorStatus::initialising) continue;
-    core::StampedPose sp;
-    sp.t_ns = q.t_ns;
-    sp.position_m = Eigen::Vector3d(q.p_w_m[0], q.p_w_m[1], q.p_w_m[2]);
-    sp.orientation = Eigen::Quaterniond(q.q_w_i[3], q.q_w_i[0], q.q_w_i[1], q.q_w_i[2]);
-    est.poses.push_back(sp);
-  }
-  const core::MatchedTrajectories m = core::select_matches(gt, est, core::associate(gt, est));
-  r.matched = m.size();
-  if (m.size() < 10) return r;
-  const core::Similarity3 T = core::align_trajectories(m, core::AlignmentOptions{});
-  const core::AbsoluteErrors e = core::compute_absolute_errors(m, T);
-  r.ate_rmse_m = e.translation.rmse;
-  r.ate_max_m = e.translation.max;
-  r.length_m = core::trajectory_length_m(m.gt);
+  score_against_ground_truth(dir, r);
   return r;
 }
 
