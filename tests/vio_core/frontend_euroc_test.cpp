@@ -163,9 +163,10 @@ TEST(FrontEndEuroc, GyroPredictionKeepsTracksUnderFastRotation) {
   const cv::Mat img1 = rotate_pinhole_image(img0, pin, R);
   const CameraModel model(pin);
 
-  auto run = [&](bool use_prior, double* median_err_px) {
+  auto run = [&](bool use_prior, double* median_err_px, int backward_levels = -1) {
     FrontEndConfig cfg;
     cfg.klt.use_rotation_prior = use_prior;
+    cfg.klt.backward_pyramid_levels = backward_levels;
     FrontEnd fe(cfg, pin);
     const TrackedFrame f0 = fe.process(0, img0, nullptr, Eigen::Matrix3d::Identity());
     const TrackedFrame f1 = fe.process(50'000'000, img1, nullptr, R);
@@ -186,8 +187,8 @@ TEST(FrontEndEuroc, GyroPredictionKeepsTracksUnderFastRotation) {
       good += e < 1.0 ? 1U : 0U;
     }
     *median_err_px = median(err);
-    std::printf("  prior %s: %zu of %zu visible features tracked within 1 px (median error %.3f px)\n",
-                use_prior ? "on " : "off", good, truth.size(), *median_err_px);
+    std::printf("  prior %s, backward levels %d: %zu of %zu visible features tracked within 1 px (median error %.3f px)\n",
+                use_prior ? "on " : "off", backward_levels, good, truth.size(), *median_err_px);
     return static_cast<double>(good) / static_cast<double>(truth.size());
   };
   double err_on = 0.0, err_off = 0.0;
@@ -196,6 +197,13 @@ TEST(FrontEndEuroc, GyroPredictionKeepsTracksUnderFastRotation) {
   EXPECT_GE(with_prior, 0.55);
   EXPECT_LT(err_on, 0.3);
   EXPECT_LT(without_prior, 0.5 * with_prior) << "the prediction should be what keeps the tracks";
+  // The round trip's backward pass on the base image only (klt.backward_pyramid_levels 0): it starts
+  // where it must return, so a right forward track needs no coarse level; the tracks kept are as many
+  // and as good.
+  double err_b0 = 0.0;
+  const double with_prior_b0 = run(true, &err_b0, 0);
+  EXPECT_GE(with_prior_b0, 0.95 * with_prior);
+  EXPECT_LT(err_b0, 0.3);
 }
 
 // The front end's own CLAHE (preallocated, no thread pool) must be cv::CLAHE's output bit for bit:

@@ -470,6 +470,8 @@ std::vector<Field> make_table() {
   t.push_back(integer(fe + "klt.max_iterations", 1, 1000, [](F& c) -> int& { return c.frontend.klt.max_iterations; }));
   t.push_back(number(fe + "klt.epsilon_px", 0.0, true, 10.0, [](F& c) -> double& { return c.frontend.klt.epsilon_px; }));
   t.push_back(number(fe + "klt.max_fb_error_px", 0.0, true, 100.0, [](F& c) -> double& { return c.frontend.klt.max_fb_error_px; }));
+  t.push_back(integer(fe + "klt.backward_pyramid_levels", -1, 8,
+                      [](F& c) -> int& { return c.frontend.klt.backward_pyramid_levels; }));
   t.push_back(integer(fe + "klt.border_px", 0, 1000, [](F& c) -> int& { return c.frontend.klt.border_px; }));
   t.push_back(boolean(fe + "klt.use_rotation_prior", [](F& c) -> bool& { return c.frontend.klt.use_rotation_prior; }));
   t.push_back(boolean(fe + "ransac.enabled", [](F& c) -> bool& { return c.frontend.ransac.enabled; }));

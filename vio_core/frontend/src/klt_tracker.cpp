@@ -1,5 +1,6 @@
 #include "vio/core/frontend/klt_tracker.hpp"
 
+#include <algorithm>
 #include <stdexcept>
 
 #include <opencv2/video/tracking.hpp>
@@ -11,10 +12,10 @@ KltTracker::KltTracker(const KltConfig& config)
       criteria_(cv::TermCriteria::COUNT | cv::TermCriteria::EPS, config.max_iterations, config.epsilon_px) {
   if (config_.window_px < 5 || config_.window_px % 2 == 0 || config_.pyramid_levels < 0 ||
       config_.max_iterations < 1 || !(config_.epsilon_px > 0.0) || !(config_.max_fb_error_px > 0.0) ||
-      config_.border_px < 0) {
+      config_.border_px < 0 || config_.backward_pyramid_levels < -1) {
     throw std::invalid_argument(
         "front end klt: window_px must be odd and >= 5, pyramid_levels >= 0, max_iterations >= 1, epsilon_px > 0, "
-        "max_fb_error_px > 0, border_px >= 0");
+        "max_fb_error_px > 0, border_px >= 0, backward_pyramid_levels >= -1");
   }
 }
 
@@ -47,7 +48,9 @@ void KltTracker::track(const std::vector<cv::Mat>& pyr0, const std::vector<cv::M
     back_.push_back(pts0[k]);  // backward guess: the start point (the round trip should return there)
   }
   if (fwd_index_.empty()) return;
-  cv::calcOpticalFlowPyrLK(pyr1, pyr0, fwd_pts_, back_, bwd_ok_, err_, win, config_.pyramid_levels, criteria_,
+  const int back_levels = config_.backward_pyramid_levels < 0 ? config_.pyramid_levels
+                                                             : std::min(config_.backward_pyramid_levels, config_.pyramid_levels);
+  cv::calcOpticalFlowPyrLK(pyr1, pyr0, fwd_pts_, back_, bwd_ok_, err_, win, back_levels, criteria_,
                            cv::OPTFLOW_USE_INITIAL_FLOW);
   const double max_fb2 = max_fb_error_px * max_fb_error_px;
   for (std::size_t j = 0; j < fwd_index_.size(); ++j) {

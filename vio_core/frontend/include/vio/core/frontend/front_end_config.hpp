@@ -41,6 +41,8 @@ struct KltConfig {
   int max_iterations = 30;
   double epsilon_px = 0.01;    // iteration stops when the update is below this
   double max_fb_error_px = 0.5;  // forward-backward round trip (Kalal et al., ICPR 2010)
+  // Levels of the backward pass, which starts at the point it must return to: -1 = pyramid_levels.
+  int backward_pyramid_levels = -1;
   int border_px = 5;           // tracks closer than this to the edge are dropped
   bool use_rotation_prior = true;  // initial guess from the gyro rotation between the frames
 };
