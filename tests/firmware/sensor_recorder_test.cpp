@@ -139,7 +139,10 @@ Recorded record(const fs::path& dir) {
   for (int k = 0; k < 40; ++k) cc.schedule_t_ns.push_back(t0 + 2'500'000 + k * 50'000'000LL);
   cc.latency_ns = 3'000'000;
   vio::drivers::FakeCamera camera(clock, cc);
-  SensorRecorder recorder(dir, vio::firmware::recording_layout(test_config(), test_calibration()), recorder_config());
+  // A slot for each of the 40 frames: the exact read-back must not depend on how fast the writer
+  // thread runs (under TSan, next to another test, it fell 2 frames behind 16 slots). Losses at
+  // full slots are WhatCannotBeRecordedIsCountedNotWaitedFor's.
+  SensorRecorder recorder(dir, vio::firmware::recording_layout(test_config(), test_calibration()), recorder_config(48));
   NullSink sink;
   vio::firmware::SensorPipelineConfig config;
   config.tap = &recorder;
@@ -172,7 +175,7 @@ TEST(SensorRecorder, RecordingFromTheFakesReadsBackExactly) {
   EXPECT_EQ(r.recorder.imu_recorded, 400U);
   EXPECT_EQ(r.recorder.imu_lost, 0U);
   EXPECT_GE(r.pipeline.frames_in, 30U);
-  EXPECT_EQ(r.recorder.frames_recorded, r.pipeline.frames_in) << "every acquired frame, with 16 slots";
+  EXPECT_EQ(r.recorder.frames_recorded, r.pipeline.frames_in) << "every acquired frame";
   EXPECT_EQ(r.recorder.frames_lost + r.recorder.frames_unrecordable + r.recorder.rejected + r.recorder.write_errors, 0U);
 
   const vio::drivers::EurocDataset ds = vio::drivers::EurocDataset::open(dir);
