@@ -35,7 +35,7 @@ test-tsan: deps
 	cmake --preset tsan
 	cmake --build --preset tsan -j $(JOBS)
 	ctest --preset tsan -j $(JOBS) -L unit \
-	  -E '^(SlidingWindowSmoother\.([A-Za-z]+StaysOnTheTrajectory|EstimatesTheCameraImuTimeOffsetOnline|TimeOffsetStaysWithinItsHardBound)|SmootherAlloc\.[A-Za-z]+Allocates?Nothing|SmootherWheelSpeed\.(FixesTheScaleOfAMonocularDrive|WorksWithoutTheNonHolonomicFactor|AWrongWheelScaleDragsTheTrajectoryScale|AHoleInTheFeedLeavesThoseStatesWithoutTheFactor)|VisualInertialInitializer\.MovingStartInitialisesAndTheSmootherTracks)$$'
+	  -E '^(SlidingWindowSmoother\.([A-Za-z]+StaysOnTheTrajectory|EstimatesTheCameraImuTimeOffsetOnline|TimeOffsetStaysWithinItsHardBound|Refines[A-Za-z]+)|SmootherAlloc\.[A-Za-z]+Allocates?Nothing|SmootherWheelSpeed\.(FixesTheScaleOfAMonocularDrive|WorksWithoutTheNonHolonomicFactor|AWrongWheelScaleDragsTheTrajectoryScale|AHoleInTheFeedLeavesThoseStatesWithoutTheFactor)|VisualInertialInitializer\.MovingStartInitialisesAndTheSmootherTracks)$$'
 
 # ASan+UBSan: the `unit` tests. The fault matrix passes here too (`ctest --preset asan -L faults`:
 # 17 passed, the paced one skips itself), but it made CI 84 of its 90 minutes, so it is not run by
@@ -53,7 +53,7 @@ test-fuzz:
 	ctest --preset fuzz -j $(JOBS)
 
 # The aarch64 build's `unit` tests under qemu-aarch64, less the smoother scenarios that take 0.5-4 min
-# each there (time offset, moving start, wheel speed, the stereo/wheel/time-offset allocation runs:
+# each there (time offset, extrinsic, moving start, wheel speed, the stereo/wheel/online-calibration allocation runs:
 # 968 of the 1414 test-seconds summed over the stage's tests). The mono and stereo scenarios and the
 # mono allocation run stay, so the estimator's numerics are still checked on the target's arithmetic.
 test-cross:
@@ -62,7 +62,7 @@ test-cross:
 	cmake --preset aarch64
 	cmake --build --preset aarch64 -j $(JOBS)
 	ctest --preset aarch64 -j $(JOBS) \
-	  -E '^(SlidingWindowSmoother\.(EstimatesTheCameraImuTimeOffsetOnline|TimeOffsetStaysWithinItsHardBound)|SmootherAlloc\.(StereoSteadyState|TimeOffsetEstimation|WheelSpeedAndNonHolonomic)[A-Za-z]*|SmootherWheelSpeed\.(FixesTheScaleOfAMonocularDrive|WorksWithoutTheNonHolonomicFactor|AWrongWheelScaleDragsTheTrajectoryScale|AHoleInTheFeedLeavesThoseStatesWithoutTheFactor)|VisualInertialInitializer\.MovingStartInitialisesAndTheSmootherTracks)$$'
+	  -E '^(SlidingWindowSmoother\.(EstimatesTheCameraImuTimeOffsetOnline|TimeOffsetStaysWithinItsHardBound|Refines[A-Za-z]+)|SmootherAlloc\.(StereoSteadyState|OnlineCalibration|WheelSpeedAndNonHolonomic)[A-Za-z]*|SmootherWheelSpeed\.(FixesTheScaleOfAMonocularDrive|WorksWithoutTheNonHolonomicFactor|AWrongWheelScaleDragsTheTrajectoryScale|AHoleInTheFeedLeavesThoseStatesWithoutTheFactor)|VisualInertialInitializer\.MovingStartInitialisesAndTheSmootherTracks)$$'
 
 deb: build
 	cmake --build --preset release --target deb

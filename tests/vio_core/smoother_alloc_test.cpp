@@ -16,7 +16,8 @@ TEST(SmootherAlloc, ReplacementIsActive) { EXPECT_TRUE(rt::alloc_guard::replacem
 
 // wheeled: the ground-vehicle scenario with the non-holonomic and wheel-speed factors (wheel speeds
 // at 50 Hz fed in the guarded section too).
-void run_allocation_free(bool stereo, bool estimate_time_offset = false, bool wheeled = false) {
+void run_allocation_free(bool stereo, bool estimate_time_offset = false, bool wheeled = false,
+                         bool estimate_extrinsics = false) {
   test::ScenarioOptions o;
   o.stereo = stereo;
   o.ground_vehicle = wheeled;
@@ -24,6 +25,7 @@ void run_allocation_free(bool stereo, bool estimate_time_offset = false, bool wh
   SmootherConfig cfg;
   cfg.time_budget_ms = 1e9;  // deterministic iterations whatever the build's speed
   cfg.estimate_time_offset = estimate_time_offset;
+  cfg.estimate_extrinsics = estimate_extrinsics;
   cfg.non_holonomic.enabled = wheeled;
   cfg.non_holonomic.forward_i = Eigen::Vector3d::UnitX();
   cfg.non_holonomic.up_i = Eigen::Vector3d::UnitZ();
@@ -77,9 +79,10 @@ void run_allocation_free(bool stereo, bool estimate_time_offset = false, bool wh
 TEST(SmootherAlloc, MonocularSteadyStateAllocatesNothing) { run_allocation_free(false); }
 TEST(SmootherAlloc, StereoSteadyStateAllocatesNothing) { run_allocation_free(true); }
 TEST(SmootherAlloc, WheelSpeedAndNonHolonomicAllocateNothing) { run_allocation_free(false, false, true); }
-TEST(SmootherAlloc, TimeOffsetEstimationAllocatesNothing) {
+// The online time offset alone (mono), and with the extrinsic (stereo: all seven globals).
+TEST(SmootherAlloc, OnlineCalibrationAllocatesNothing) {
   run_allocation_free(false, true);
-  run_allocation_free(true, true);
+  run_allocation_free(true, true, false, true);
 }
 
 }  // namespace

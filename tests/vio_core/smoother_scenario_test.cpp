@@ -31,14 +31,30 @@ struct RunResult {
   double time_offset_settled_s = -1.0;  // since the start, when td came within 2 ms of the truth for good
   double max_abs_time_offset_s = 0.0;   // over every update
   std::uint64_t time_offset_clamps = 0;
+  // The extrinsic the smoother ended with, against the truth: angle and distance.
+  double extrinsic_rotation_error_deg = 0.0;
+  double extrinsic_translation_error_m = 0.0;
+  Eigen::Matrix<double, 6, 1> extrinsic_sigma = Eigen::Matrix<double, 6, 1>::Zero();
 };
 
-RunResult run(test::ScenarioOptions o, double duration_s, SmootherConfig cfg = {}) {
+// The calibration the smoother is given: the scenario's with cam0's T_i_c turned by R_err and moved
+// by dt_err_m in the body frame (the stereo rig moves with it).
+struct ExtrinsicError {
+  Eigen::Matrix3d R_err = Eigen::Matrix3d::Identity();
+  Eigen::Vector3d dt_err_m = Eigen::Vector3d::Zero();
+};
+
+RunResult run(test::ScenarioOptions o, double duration_s, SmootherConfig cfg = {}, const ExtrinsicError& err = {}) {
   // The per-update time budget would make the result depend on the machine's speed (a sanitizer
   // build runs 10x slower): lifted here, tested on its own below.
   cfg.time_budget_ms = 1e9;
   test::Scenario sc(o);
-  SlidingWindowSmoother sm(cfg, sc.noise(), sc.cam0(), o.stereo ? &sc.cam1() : nullptr);
+  CameraCalibration cam0 = sc.cam0(), cam1 = sc.cam1();
+  const Eigen::Isometry3d T_c0_c1 = cam0.T_i_c.inverse() * cam1.T_i_c;
+  cam0.T_i_c.linear() = err.R_err * cam0.T_i_c.linear();
+  cam0.T_i_c.translation() += err.dt_err_m;
+  cam1.T_i_c = cam0.T_i_c * T_c0_c1;
+  SlidingWindowSmoother sm(cfg, sc.noise(), cam0, o.stereo ? &cam1 : nullptr);
   const int64_t dt_imu = 5'000'000, dt_cam = 50'000'000;
   const int64_t t0 = 1'000'000'000;
   WindowState x0 = sc.truth(t0);
@@ -104,14 +120,22 @@ RunResult run(test::ScenarioOptions o, double duration_s, SmootherConfig cfg = {
   r.time_offset_s = sm.time_offset_s();
   r.time_offset_sigma_s = sm.time_offset_sigma_s();
   r.time_offset_clamps = sm.time_offset_clamps();
+  const Eigen::Isometry3d& T_est = sm.camera_extrinsic();
+  r.extrinsic_rotation_error_deg =
+      so3_log(sc.cam0().T_i_c.linear().transpose() * T_est.linear()).norm() * 180.0 / M_PI;
+  r.extrinsic_translation_error_m = (T_est.translation() - sc.cam0().T_i_c.translation()).norm();
+  r.extrinsic_sigma = sm.extrinsic_sigma();
   std::printf("final |dp| %.3f m (max %.3f), |dR| %.3f deg, |dv| %.3f m/s; dead reckoning %.2f m; frames <= %d, "
               "observed >= %d, marginalised %d, dropped %d, %.2f ms/update (%.1f iterations), bg (%.4f %.4f %.4f), ba (%.3f %.3f %.3f), "
-              "position NEES %.2f, td %.2f ms (sigma %.2f, settled after %.2f s)\n",
+              "position NEES %.2f, td %.2f ms (sigma %.2f, settled after %.2f s), extrinsic error %.3f deg %.4f m "
+              "(sigma %.3f deg %.4f m)\n",
               r.final_position_error_m, r.max_position_error_m, r.final_rotation_error_deg, r.final_velocity_error_mps,
               r.dead_reckoning_error_m, r.max_frames, r.min_observed, r.marginalized, r.dropped, r.mean_solve_ms, r.mean_iterations,
               r.final_gyro_bias.x(), r.final_gyro_bias.y(), r.final_gyro_bias.z(), r.final_accel_bias.x(),
               r.final_accel_bias.y(), r.final_accel_bias.z(), r.nees_position, 1e3 * r.time_offset_s,
-              1e3 * r.time_offset_sigma_s, r.time_offset_settled_s);
+              1e3 * r.time_offset_sigma_s, r.time_offset_settled_s, r.extrinsic_rotation_error_deg,
+              r.extrinsic_translation_error_m, r.extrinsic_sigma.head<3>().norm() * 180.0 / M_PI,
+              r.extrinsic_sigma.tail<3>().norm());
   return r;
 }
 
@@ -188,6 +212,54 @@ TEST(SlidingWindowSmoother, TimeOffsetStaysWithinItsHardBound) {
   EXPECT_LT(u.time_offset_s, -0.010) << "unbounded it goes on towards -20 ms";
 }
 
+TEST(SlidingWindowSmoother, RefinesTheCameraImuExtrinsicOnline) {
+  // cam0's T_i_c given 5 deg off about an oblique axis and 3 cm off. Without refinement the window
+  // carries the error; with it the extrinsic converges to the truth and the trajectory error to
+  // that of the right calibration. With the right calibration the estimate must stay there.
+  test::ScenarioOptions o;
+  ExtrinsicError err;
+  err.R_err = Eigen::AngleAxisd(5.0 * M_PI / 180.0, Eigen::Vector3d(0.3, 1.0, 0.2).normalized()).toRotationMatrix();
+  err.dt_err_m = Eigen::Vector3d(0.02, -0.015, 0.015);
+  SmootherConfig online;
+  online.estimate_extrinsics = true;
+  const RunResult fixed = run(o, 15.0, {}, err);
+  const RunResult est = run(o, 15.0, online, err);
+  const RunResult clean = run(o, 15.0, online);
+  const RunResult reference = run(o, 15.0);
+  EXPECT_NEAR(fixed.extrinsic_rotation_error_deg, 5.0, 1e-9) << "not estimated: the given one";
+  EXPECT_LT(est.extrinsic_rotation_error_deg, 0.5);
+  EXPECT_LT(est.extrinsic_translation_error_m, 0.015);
+  EXPECT_LT(clean.extrinsic_rotation_error_deg, 0.5);
+  EXPECT_LT(clean.extrinsic_translation_error_m, 0.015);
+  EXPECT_GT(est.extrinsic_sigma.minCoeff(), 0.0);
+  EXPECT_LT(est.extrinsic_sigma.head<3>().maxCoeff(), 0.05) << "the rotation is observed, not held by the prior";
+  EXPECT_EQ(fixed.extrinsic_sigma.maxCoeff(), 0.0);
+  EXPECT_LT(est.final_rotation_error_deg, fixed.final_rotation_error_deg);
+  EXPECT_LT(est.max_position_error_m, 1.5 * reference.max_position_error_m + 0.02);
+  EXPECT_LT(clean.max_position_error_m, 1.5 * reference.max_position_error_m + 0.02);
+}
+
+TEST(SlidingWindowSmoother, RefinesTheExtrinsicAndTheTimeOffsetTogetherInStereo) {
+  // All seven globals at once (td first, then the extrinsic), and the stereo rig moving with cam0.
+  test::ScenarioOptions o;
+  o.stereo = true;
+  o.camera_time_offset_s = -0.010;
+  ExtrinsicError err;
+  err.R_err = Eigen::AngleAxisd(5.0 * M_PI / 180.0, Eigen::Vector3d(1.0, -0.4, 0.3).normalized()).toRotationMatrix();
+  err.dt_err_m = Eigen::Vector3d(-0.02, 0.01, 0.02);
+  SmootherConfig online;
+  online.estimate_extrinsics = true;
+  online.estimate_time_offset = true;
+  const RunResult est = run(o, 15.0, online, err);
+  test::ScenarioOptions none;
+  none.stereo = true;
+  const RunResult reference = run(none, 15.0);
+  EXPECT_NEAR(est.time_offset_s, -0.010, 1e-3);
+  EXPECT_LT(est.extrinsic_rotation_error_deg, 0.5);
+  EXPECT_LT(est.extrinsic_translation_error_m, 0.015);
+  EXPECT_LT(est.max_position_error_m, 1.5 * reference.max_position_error_m + 0.05);
+}
+
 TEST(SlidingWindowSmoother, TimeBudgetBoundsTheIterations) {
   // A budget of zero leaves the one iteration every update makes; the window keeps working.
   test::Scenario sc;
@@ -254,7 +326,9 @@ TEST(SlidingWindowSmoother, RejectsAnUnusableConfiguration) {
   c.time_offset_sigma_s = 0.0;
   EXPECT_THROW(SlidingWindowSmoother(c, sc.noise(), sc.cam0()), std::invalid_argument);
   c = SmootherConfig{};
-  c.estimate_extrinsics = true;  // not in this build: refused, not silently ignored
+  c.estimate_extrinsics = true;
+  EXPECT_NO_THROW(SlidingWindowSmoother(c, sc.noise(), sc.cam0()));
+  c.extrinsic_translation_sigma_m = 0.0;
   EXPECT_THROW(SlidingWindowSmoother(c, sc.noise(), sc.cam0()), std::invalid_argument);
 }
 

@@ -82,11 +82,17 @@ SlidingWindowSmoother::SlidingWindowSmoother(const SmootherConfig& config, const
       T_i_c1_(cam1 != nullptr ? cam1->T_i_c : cam0.T_i_c),
       stereo_(cam1 != nullptr),
       estimate_td_(config.estimate_time_offset),
+      estimate_extrinsic_(config.estimate_extrinsics),
+      global_dims_((config.estimate_time_offset ? 1 : 0) + (config.estimate_extrinsics ? 6 : 0)),
+      td_g_(config.estimate_time_offset ? 0 : -1),
+      ext_g_(config.estimate_extrinsics ? (config.estimate_time_offset ? 1 : 0) : -1),
+      T_i_c0_cal_(cam0.T_i_c),
+      T_c0_c1_(cam0.T_i_c.inverse() * T_i_c1_),
       imu_(static_cast<std::size_t>(noise.rate_hz > 0.0 ? 60.0 * noise.rate_hz : 12000.0)),
       // Validated below (a non-finite gap is refused before the buffer is used).
       wheel_(config.wheel_speed.enabled ? kWheelSpeedCapacity : 1,
              std::isfinite(config.wheel_speed.max_gap_s) ? std::llround(config.wheel_speed.max_gap_s * 1e9) : 0),
-      prior_(kMaxWindowFrames, config.estimate_time_offset ? 1 : 0) {
+      prior_(kMaxWindowFrames, global_dims_) {
   auto bad = [](const std::string& what) { throw std::invalid_argument("SlidingWindowSmoother: " + what); };
   if (config.window_keyframes < 2 || config.window_keyframes + 1 > kMaxWindowFrames) {
     bad("window_keyframes must be in [2, " + std::to_string(kMaxWindowFrames - 1) + "], got " +
@@ -104,8 +110,10 @@ SlidingWindowSmoother::SlidingWindowSmoother(const SmootherConfig& config, const
   if (const std::string e = wheel_speed_config_error(config.wheel_speed, config.non_holonomic); !e.empty()) {
     bad("wheel_speed: " + e);
   }
-  // Accepted by the configuration for forward compatibility; refused rather than ignored.
-  if (config.estimate_extrinsics) bad("estimate_extrinsics: online extrinsic refinement is not in this build");
+  if (config.estimate_extrinsics &&
+      !(config.extrinsic_rotation_sigma_rad > 0.0 && config.extrinsic_translation_sigma_m > 0.0)) {
+    bad("extrinsic_rotation_sigma_rad and extrinsic_translation_sigma_m must be > 0");
+  }
   if (!(noise.gyro_noise_density > 0.0 && noise.accel_noise_density > 0.0 && noise.gyro_random_walk > 0.0 &&
         noise.accel_random_walk > 0.0)) {
     bad("IMU noise densities and random walks must be > 0");
@@ -131,7 +139,7 @@ SlidingWindowSmoother::SlidingWindowSmoother(const SmootherConfig& config, const
   landmarks_.resize(kMaxLandmarks);
   schur_.resize(kMaxLandmarks);
   rho_backup_.resize(kMaxLandmarks);
-  const int D = kStateDim * kMaxWindowFrames + 1;  // + the time offset
+  const int D = kStateDim * kMaxWindowFrames + kMaxGlobals;
   H_ = Eigen::MatrixXd::Zero(D, D);
   A_ = Eigen::MatrixXd::Zero(D, D);
   b_ = Eigen::VectorXd::Zero(D);
@@ -159,8 +167,17 @@ bool SlidingWindowSmoother::initialize(const WindowState& x0, const Matrix15d& c
   clear_window();
   // The time offset starts from the current estimate with the configured uncertainty (after a
   // restart too: what the old window knew about it is not carried over).
+  // So does the extrinsic.
   td_sigma_s_ = estimate_td_ ? config_.time_offset_sigma_s : 0.0;
-  if (!prior_.set_from_covariance(x0, covariance, &td_s_, &td_sigma_s_)) return false;
+  GlobalVector sigma = GlobalVector::Zero();
+  if (td_g_ >= 0) sigma[td_g_] = td_sigma_s_;
+  if (ext_g_ >= 0) {
+    sigma.segment<3>(ext_g_).setConstant(config_.extrinsic_rotation_sigma_rad);
+    sigma.segment<3>(ext_g_ + 3).setConstant(config_.extrinsic_translation_sigma_m);
+    ext_sigma_ = sigma.segment<6>(ext_g_);
+  }
+  const GlobalVector g0 = globals();
+  if (!prior_.set_from_covariance(x0, covariance, g0.data(), sigma.data())) return false;
   states_[0] = x0;
   frame_td_s_[0] = td_s_;
   store_frame_gyro(0);
@@ -206,6 +223,33 @@ Vector6d SlidingWindowSmoother::camera_time_rate(int k) const {
   Vector6d r;
   r << frame_gyro_rps_[static_cast<std::size_t>(k)] - x.bias.gyro_rps, x.nav.v_w;
   return r;
+}
+
+SlidingWindowSmoother::GlobalVector SlidingWindowSmoother::globals() const {
+  GlobalVector g = GlobalVector::Zero();
+  if (td_g_ >= 0) g[td_g_] = td_s_;
+  if (ext_g_ >= 0) g.segment<6>(ext_g_) << ext_theta_, ext_dt_m_;
+  return g;
+}
+
+void SlidingWindowSmoother::apply_global_step(const GlobalVector& d) {
+  if (td_g_ >= 0) td_s_ += d[td_g_];
+  if (ext_g_ < 0) return;
+  ext_theta_ += d.segment<3>(ext_g_);
+  ext_dt_m_ += d.segment<3>(ext_g_ + 3);
+  update_extrinsic();
+}
+
+void SlidingWindowSmoother::update_extrinsic() {
+  T_i_c0_.linear() = so3_exp(ext_theta_) * T_i_c0_cal_.linear();
+  T_i_c0_.translation() = T_i_c0_cal_.translation() + ext_dt_m_;
+  T_i_c1_ = T_i_c0_ * T_c0_c1_;
+}
+
+Eigen::Matrix<double, 6, 1> SlidingWindowSmoother::extrinsic_correction() const {
+  Vector6d xi;
+  xi << ext_theta_, ext_dt_m_;
+  return xi;
 }
 
 void SlidingWindowSmoother::store_frame_gyro(int k) {
@@ -451,7 +495,7 @@ double SlidingWindowSmoother::landmark_terms(int li, bool jacobians) {
   s.H_ll = 0.0;
   s.b_l = 0.0;
   s.frame_mask = 0;
-  s.g_td = 0.0;
+  s.g_gl.setZero();
   const ReprojectionHost host = make_reprojection_host(camera_time_pose(l.host), T_i_c0_, l.bearing_h, l.rho);
   const Vector6d host_rate = estimate_td_ ? camera_time_rate(l.host) : Vector6d::Zero();
   double cost = 0.0;
@@ -486,20 +530,26 @@ double SlidingWindowSmoother::landmark_terms(int li, bool jacobians) {
     const Eigen::Vector2d wr = w * r;
     const Eigen::Vector2d wJr = w * J.d_rho;
     const int t = ob.frame;
-    if (estimate_td_) {
+    if (global_dims_ > 0) {
+      Eigen::Matrix<double, 2, kMaxGlobals> J_gl = Eigen::Matrix<double, 2, kMaxGlobals>::Zero();
       // Both camera-time poses move with td at their [w; v] (already whitened Jacobians). The state
       // Jacobians above are taken at the camera-time pose: for the rotation that is the state's
       // right perturbation turned by Exp(w dt) (dt <= a few tens of ms), left out.
-      const Eigen::Vector2d J_td = J.d_host * host_rate + J.d_target * camera_time_rate(t);
-      const Eigen::Vector2d wJtd = w * J_td;
-      H_td_td_direct_ += wJtd.dot(J_td);
-      b_td_direct_ += wr.dot(J_td);
-      s.g_td += wJtd.dot(J.d_rho);
+      if (td_g_ >= 0) J_gl.col(td_g_) = J.d_host * host_rate + J.d_target * camera_time_rate(t);
+      // The extrinsic moves host and target cameras as their bodies' poses would (M_k, header).
+      if (ext_g_ >= 0) {
+        J_gl.middleCols<6>(ext_g_).noalias() =
+            J.d_host * ext_rate_[static_cast<std::size_t>(h)] + J.d_target * ext_rate_[static_cast<std::size_t>(t)];
+      }
+      const Eigen::Matrix<double, 2, kMaxGlobals> wJgl = w * J_gl;
+      H_gl_gl_direct_.noalias() += wJgl.transpose() * J_gl;
+      b_gl_direct_.noalias() += J_gl.transpose() * wr;
+      s.g_gl.noalias() += wJgl.transpose() * J.d_rho;
       if (h == t) {
-        H_pose_td_direct_[static_cast<std::size_t>(h)].noalias() += (J.d_host + J.d_target).transpose() * wJtd;
+        H_pose_gl_direct_[static_cast<std::size_t>(h)].noalias() += (J.d_host + J.d_target).transpose() * wJgl;
       } else {
-        H_pose_td_direct_[static_cast<std::size_t>(h)].noalias() += J.d_host.transpose() * wJtd;
-        H_pose_td_direct_[static_cast<std::size_t>(t)].noalias() += J.d_target.transpose() * wJtd;
+        H_pose_gl_direct_[static_cast<std::size_t>(h)].noalias() += J.d_host.transpose() * wJgl;
+        H_pose_gl_direct_[static_cast<std::size_t>(t)].noalias() += J.d_target.transpose() * wJgl;
       }
     }
     if (h == t) {
@@ -542,14 +592,15 @@ double SlidingWindowSmoother::linearize(Scope scope) {
   b_fixed_.head(N).setZero();
   for (int a = 0; a < frames_; ++a) {
     b_pose_direct_[static_cast<std::size_t>(a)].setZero();
-    H_pose_td_direct_[static_cast<std::size_t>(a)].setZero();
+    H_pose_gl_direct_[static_cast<std::size_t>(a)].setZero();
     for (int c = a; c < frames_; ++c) H_pose_direct_[static_cast<std::size_t>(a * kMaxWindowFrames + c)].setZero();
   }
-  H_td_td_direct_ = 0.0;
-  b_td_direct_ = 0.0;
+  H_gl_gl_direct_.setZero();
+  b_gl_direct_.setZero();
   Eigen::Ref<Eigen::MatrixXd> H = H_fixed_;
   Eigen::Ref<Eigen::VectorXd> b = b_fixed_;
-  double cost = prior_.evaluate(states_.data(), &td_s_, &H, &b, D);
+  const GlobalVector g = globals();
+  double cost = prior_.evaluate(states_.data(), g.data(), &H, &b, D);
   const int last_imu = scope == Scope::kOldestFrame ? std::min(frames_ - 1, 1) : frames_ - 1;
   for (int k = 1; k <= last_imu; ++k) {
     const double chi2 = linearize_imu_factor(preintegrations_[static_cast<std::size_t>(k)], noise_,
@@ -600,29 +651,30 @@ void SlidingWindowSmoother::scatter_pose_system() {
       H_.block<3, 3>(rc + kPos, ra + kPos) += M.block<3, 3>(3, 3).transpose();
     }
   }
-  if (!estimate_td_) return;
-  const int d = kStateDim * frames_;  // the time offset's row and column
+  const int G = global_dims_;
+  if (G == 0) return;
+  const int d = kStateDim * frames_;  // the globals' rows and columns
   for (int a = 0; a < frames_; ++a) {
     const int ra = kStateDim * a;
-    const Vector6d& v = H_pose_td_[static_cast<std::size_t>(a)];
-    H_.block<3, 1>(ra + kRot, d) += v.head<3>();
-    H_.block<3, 1>(ra + kPos, d) += v.tail<3>();
-    H_.block<1, 3>(d, ra + kRot) += v.head<3>().transpose();
-    H_.block<1, 3>(d, ra + kPos) += v.tail<3>().transpose();
+    const Matrix6G& M = H_pose_gl_[static_cast<std::size_t>(a)];
+    H_.block(ra + kRot, d, 3, G) += M.topLeftCorner(3, G);
+    H_.block(ra + kPos, d, 3, G) += M.bottomLeftCorner(3, G);
+    H_.block(d, ra + kRot, G, 3) += M.topLeftCorner(3, G).transpose();
+    H_.block(d, ra + kPos, G, 3) += M.bottomLeftCorner(3, G).transpose();
   }
-  H_(d, d) += H_td_td_;
-  b_[d] += b_td_;
+  H_.block(d, d, G, G) += H_gl_gl_.topLeftCorner(G, G);
+  b_.segment(d, G) += b_gl_.head(G);
 }
 
 void SlidingWindowSmoother::assemble(double lambda) {
   const int N = system_size();
   for (int a = 0; a < frames_; ++a) {
     b_pose_[static_cast<std::size_t>(a)] = b_pose_direct_[static_cast<std::size_t>(a)];
-    H_pose_td_[static_cast<std::size_t>(a)] = H_pose_td_direct_[static_cast<std::size_t>(a)];
+    H_pose_gl_[static_cast<std::size_t>(a)] = H_pose_gl_direct_[static_cast<std::size_t>(a)];
     for (int c = a; c < frames_; ++c) pose_block(a, c) = H_pose_direct_[static_cast<std::size_t>(a * kMaxWindowFrames + c)];
   }
-  H_td_td_ = H_td_td_direct_;
-  b_td_ = b_td_direct_;
+  H_gl_gl_ = H_gl_gl_direct_;
+  b_gl_ = b_gl_direct_;
   // Schur complement of each inverse depth: H -= g g^T / H_ll, b -= g b_l / H_ll, over the upper
   // triangle of the frames the landmark touches. H_ll carries the LM damping of the depth.
   std::array<int, kMaxWindowFrames> touched{};
@@ -638,15 +690,15 @@ void SlidingWindowSmoother::assemble(double lambda) {
       const int a = touched[static_cast<std::size_t>(i)];
       const Vector6d ga = inv * s.g[static_cast<std::size_t>(a)];
       b_pose_[static_cast<std::size_t>(a)] -= s.b_l * ga;
-      if (estimate_td_) H_pose_td_[static_cast<std::size_t>(a)] -= s.g_td * ga;
+      if (global_dims_ > 0) H_pose_gl_[static_cast<std::size_t>(a)].noalias() -= ga * s.g_gl.transpose();
       for (int j = i; j < n; ++j) {
         const int c = touched[static_cast<std::size_t>(j)];
         pose_block(a, c).noalias() -= ga * s.g[static_cast<std::size_t>(c)].transpose();
       }
     }
-    if (estimate_td_) {
-      H_td_td_ -= inv * s.g_td * s.g_td;
-      b_td_ -= inv * s.g_td * s.b_l;
+    if (global_dims_ > 0) {
+      H_gl_gl_.noalias() -= (inv * s.g_gl) * s.g_gl.transpose();
+      b_gl_ -= (inv * s.b_l) * s.g_gl;
     }
   }
   H_.topLeftCorner(N, N) = H_fixed_.topLeftCorner(N, N);
@@ -655,8 +707,16 @@ void SlidingWindowSmoother::assemble(double lambda) {
 }
 
 void SlidingWindowSmoother::prepare_targets() {
+  const Eigen::Matrix3d Jl = estimate_extrinsic_ ? so3_right_jacobian(-ext_theta_) : Eigen::Matrix3d::Identity();
   for (int k = 0; k < frames_; ++k) {
     const BodyPose p = camera_time_pose(k);
+    if (estimate_extrinsic_) {
+      Matrix6d& M = ext_rate_[static_cast<std::size_t>(k)];
+      M.topLeftCorner<3, 3>() = Jl;
+      M.topRightCorner<3, 3>().setZero();
+      M.bottomLeftCorner<3, 3>().noalias() = p.R_w_i * hat(T_i_c0_.translation()) * Jl;
+      M.bottomRightCorner<3, 3>() = p.R_w_i;
+    }
     targets_[static_cast<std::size_t>(2 * k)] = make_reprojection_target(p, T_i_c0_);
     if (stereo_) targets_[static_cast<std::size_t>(2 * k + 1)] = make_reprojection_target(p, T_i_c1_);
   }
@@ -664,7 +724,8 @@ void SlidingWindowSmoother::prepare_targets() {
 
 double SlidingWindowSmoother::evaluate_cost() {
   prepare_targets();
-  double cost = prior_.evaluate(states_.data(), &td_s_);
+  const GlobalVector g = globals();
+  double cost = prior_.evaluate(states_.data(), g.data());
   for (int k = 1; k < frames_; ++k) {
     cost += 0.5 * linearize_imu_factor(preintegrations_[static_cast<std::size_t>(k)], noise_,
                                        states_[static_cast<std::size_t>(k - 1)], states_[static_cast<std::size_t>(k)], imu_lin_,
@@ -679,7 +740,7 @@ double SlidingWindowSmoother::evaluate_cost() {
 
 void SlidingWindowSmoother::optimize(SmootherUpdate& u) {
   const int D = system_size();
-  const int td_index = kStateDim * frames_;
+  const int gl_index = kStateDim * frames_;
   double lambda = kInitialLambda;
   double cost = linearize(Scope::kAll);
   assemble(lambda);
@@ -713,20 +774,23 @@ void SlidingWindowSmoother::optimize(SmootherUpdate& u) {
     // Back up, step (frames, then depths by back-substitution), evaluate.
     for (int k = 0; k < frames_; ++k) states_backup_[static_cast<std::size_t>(k)] = states_[static_cast<std::size_t>(k)];
     td_backup_s_ = td_s_;
-    const double dtd = estimate_td_ ? dx_[td_index] : 0.0;
+    ext_theta_backup_ = ext_theta_;
+    ext_dt_backup_m_ = ext_dt_m_;
+    GlobalVector dgl = GlobalVector::Zero();
+    dgl.head(global_dims_) = dx_.segment(gl_index, global_dims_);
     for (int k = 0; k < linearized_count_; ++k) {
       const int l = linearized_[static_cast<std::size_t>(k)];
       Landmark& lm = landmarks_[static_cast<std::size_t>(l)];
       rho_backup_[static_cast<std::size_t>(k)] = lm.rho;
       const LandmarkSchur& s = schur_[static_cast<std::size_t>(l)];
-      double g_dx = s.g_td * dtd;
+      double g_dx = s.g_gl.dot(dgl);
       for (int a = 0; a < frames_; ++a) {
         if ((s.frame_mask & (1u << a)) != 0) g_dx += s.g[static_cast<std::size_t>(a)].dot(pose_part(dx_, a));
       }
       lm.rho += -(s.b_l + g_dx) / s.H_ll_damped;
     }
     for (int k = 0; k < frames_; ++k) state_plus(states_[static_cast<std::size_t>(k)], dx_.segment<kStateDim>(kStateDim * k));
-    td_s_ += dtd;
+    apply_global_step(dgl);
     // The hard bound: the step is evaluated with td at the edge (the landmarks' back-substitution
     // used the unclamped dtd; the cost test below decides whether the whole step stays).
     if (estimate_td_ && (td_s_ < td_min_s_ || td_s_ > td_max_s_)) {
@@ -747,6 +811,9 @@ void SlidingWindowSmoother::optimize(SmootherUpdate& u) {
       // damping changes.
       for (int k = 0; k < frames_; ++k) states_[static_cast<std::size_t>(k)] = states_backup_[static_cast<std::size_t>(k)];
       td_s_ = td_backup_s_;
+      ext_theta_ = ext_theta_backup_;
+      ext_dt_m_ = ext_dt_backup_m_;
+      update_extrinsic();
       for (int k = 0; k < linearized_count_; ++k) {
         landmarks_[static_cast<std::size_t>(linearized_[static_cast<std::size_t>(k)])].rho = rho_backup_[static_cast<std::size_t>(k)];
       }
@@ -822,13 +889,16 @@ void SlidingWindowSmoother::update_newest_covariance() {
   Eigen::Ref<Eigen::MatrixXd> A = A_.topLeftCorner(D, D);
   Eigen::LLT<Eigen::Ref<Eigen::MatrixXd>> llt(A);
   if (llt.info() != Eigen::Success) return;  // keep the previous one
-  const int n = D - kStateDim * (frames_ - 1);  // 15, or 16 with the time offset
-  using TailMatrix = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, 0, kStateDim + 1, kStateDim + 1>;
+  const int n = D - kStateDim * (frames_ - 1);  // 15 and the globals
+  using TailMatrix = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, 0, kStateDim + kMaxGlobals, kStateDim + kMaxGlobals>;
   TailMatrix L_nn_inv = TailMatrix::Identity(n, n);
   A_.block(D - n, D - n, n, n).triangularView<Eigen::Lower>().solveInPlace(L_nn_inv);
   const TailMatrix cov = L_nn_inv.transpose() * L_nn_inv;
   newest_covariance_ = 0.5 * (cov.topLeftCorner<kStateDim, kStateDim>() + cov.topLeftCorner<kStateDim, kStateDim>().transpose());
-  if (estimate_td_) td_sigma_s_ = std::sqrt(std::max(cov(kStateDim, kStateDim), 0.0));
+  if (td_g_ >= 0) td_sigma_s_ = std::sqrt(std::max(cov(kStateDim + td_g_, kStateDim + td_g_), 0.0));
+  for (int i = 0; ext_g_ >= 0 && i < 6; ++i) {
+    ext_sigma_[i] = std::sqrt(std::max(cov(kStateDim + ext_g_ + i, kStateDim + ext_g_ + i), 0.0));
+  }
 }
 
 void SlidingWindowSmoother::manage_window(SmootherUpdate& u) {
@@ -861,7 +931,8 @@ void SlidingWindowSmoother::marginalize_oldest() {
   // frame 0 itself is eliminated by the Schur complement inside the prior.
   linearize(Scope::kOldestFrame);
   assemble(0.0);
-  prior_.set(frames_, H_, b_, states_.data(), &td_s_);
+  const GlobalVector g = globals();
+  prior_.set(frames_, H_, b_, states_.data(), g.data());
   prior_.marginalize_frame(0);
   remove_frame_from_landmarks(0);
   shift_frames_down(0);

@@ -3,7 +3,7 @@
 // Sukhatme, "Sliding window filter", JFR 2010; VINS-Mono section VI-D; Basalt section IV-B):
 //   E(x) = 1/2 dx^T H dx + b^T dx,   dx = x [-] x0   (state_minus, window_state.hpp)
 // over the first `frames()` states of the window and `global_dims()` parameters shared by the whole
-// window (the camera-IMU time offset), which trail the frame states: dx = [frame 0 .. frame F-1,
+// window (the camera-IMU time offset and extrinsic), which trail the frame states: dx = [frame 0 .. frame F-1,
 // globals - g0]. Linearised once at x0 and never again (the first-estimate-Jacobian rule:
 // relinearising a prior makes unobservable directions look observable, Huang, Mourikis, Roumeliotis,
 // IJRR 2010). Storage for the largest window is allocated once.
@@ -18,7 +18,7 @@ namespace vio::core {
 
 class MarginalizationPrior {
  public:
-  static constexpr int kMaxGlobalDims = 1;
+  static constexpr int kMaxGlobalDims = 7;
   explicit MarginalizationPrior(int max_frames, int global_dims = 0);
 
   int frames() const { return frames_; }

@@ -37,6 +37,18 @@
 // The velocity's part through this term is left out of the Jacobian (second order: dt dv). Each
 // landmark's Schur complement carries its coupling to td; the marginalisation prior keeps td as a
 // trailing global parameter; new frames are stamped with the current estimate.
+// Online camera-IMU extrinsic (SmootherConfig::estimate_extrinsics): six more global states after
+// td, xi = [theta; dt] with T_i_c0 = (Exp(theta) R_i_c0_cal, t_i_c0_cal + dt), and the stereo rig
+// moving with cam0 (T_i_c1 = T_i_c0 T_c0_c1, T_c0_c1 the calibration's). A change of the extrinsic
+// moves every camera of frame k as a change of its body pose would: Exp(dtheta_left) on R_i_c is
+// R_w_i Exp(dphi) R_i_c with dphi = dtheta_left, and the camera centre R_w_i t_i_c + p_w moves by
+// R_w_i (ddt + [t_i_c0]x dtheta_left) (the same for cam1: its centre is R_i_c0 t_c0_c1 + t_i_c0).
+// So d r / d xi = d r / d [dphi, dp]_host M_host + d r / d [dphi, dp]_target M_target with
+//   M_k = [Jl(theta), 0; R_w_ik [t_i_c0]x Jl(theta), R_w_ik]
+// (Jl the left Jacobian of SO(3): theta is a coordinate, updated additively; R_w_ik at the frame's
+// camera time). Observable under rotation about two axes and acceleration (Mirzaei, Roumeliotis,
+// IEEE T-RO 2008; OpenVINS calibrates it the same way inside its MSCKF); in the weak directions the
+// prior and what marginalisation kept hold it.
 // Window management after each update (VINS-Mono's two marginalisation strategies): when the window
 // is full and the second-newest frame is not a keyframe, it is dropped (its IMU interval merges into
 // the next one, its observations are discarded); otherwise the oldest frame is marginalised into the
@@ -158,17 +170,29 @@ class SlidingWindowSmoother {
   double time_offset_sigma_s() const { return td_sigma_s_; }
   // LM steps whose td ended at the edge of the calibration's td +- time_offset_bound_s.
   std::uint64_t time_offset_clamps() const { return td_clamps_; }
+  // The camera-IMU extrinsic of cam0 the window uses: the calibration's, or the online estimate.
+  const Eigen::Isometry3d& camera_extrinsic() const { return T_i_c0_; }
+  // The estimate's change from the calibration, xi = [theta (rad); dt (m)] (camera_extrinsic() is
+  // (Exp(theta) R_cal, t_cal + dt)), and its marginal standard deviations (0 when not estimated).
+  Eigen::Matrix<double, 6, 1> extrinsic_correction() const;
+  const Eigen::Matrix<double, 6, 1>& extrinsic_sigma() const { return ext_sigma_; }
 
  private:
   using Matrix6d = Eigen::Matrix<double, 6, 6>;
   using Vector6d = Eigen::Matrix<double, 6, 1>;
+  // The parameters the whole window shares, after the frame states: [td] and [theta, dt] of the
+  // extrinsic, each when estimated (global_dims_ of them, in that order; fixed-size storage).
+  static constexpr int kMaxGlobals = MarginalizationPrior::kMaxGlobalDims;
+  using GlobalVector = Eigen::Matrix<double, kMaxGlobals, 1>;
+  using Matrix6G = Eigen::Matrix<double, 6, kMaxGlobals>;
+  using MatrixGG = Eigen::Matrix<double, kMaxGlobals, kMaxGlobals>;
   struct LandmarkSchur {
     double H_ll = 0.0;         // undamped
     double H_ll_damped = 0.0;  // as eliminated by the last assemble()
     double b_l = 0.0;
     uint32_t frame_mask = 0;
     std::array<Vector6d, kMaxWindowFrames> g;  // H_{pose_f, rho}
-    double g_td = 0.0;                          // H_{td, rho}
+    GlobalVector g_gl = GlobalVector::Zero();   // H_{globals, rho}
   };
   enum class Scope { kAll, kOldestFrame };
 
@@ -209,7 +233,12 @@ class SlidingWindowSmoother {
   // d pose / d td there as [w; v] (the rotation part in the body frame).
   BodyPose camera_time_pose(int k) const;
   Vector6d camera_time_rate(int k) const;
-  int system_size() const { return kStateDim * frames_ + (estimate_td_ ? 1 : 0); }
+  int system_size() const { return kStateDim * frames_ + global_dims_; }
+  // The globals' current values and step (system order, see GlobalVector).
+  GlobalVector globals() const;
+  void apply_global_step(const GlobalVector& d);
+  // T_i_c0_, T_i_c1_ from the calibration and the extrinsic's correction.
+  void update_extrinsic();
   // The non-holonomic factor of frame k: its cost, and its terms in H_fixed_/b_fixed_ when asked.
   double non_holonomic_terms(int k, bool jacobians);
   // The wheel-speed factor of frame k (0 when no speed covers its time), the same way.
@@ -223,6 +252,14 @@ class SlidingWindowSmoother {
   Eigen::Isometry3d T_i_c0_, T_i_c1_;
   bool stereo_ = false;
   bool estimate_td_ = false;
+  bool estimate_extrinsic_ = false;
+  int global_dims_ = 0;
+  int td_g_ = -1, ext_g_ = -1;  // td's and the extrinsic's offsets in the globals (-1: not estimated)
+  Eigen::Isometry3d T_i_c0_cal_, T_c0_c1_;
+  Eigen::Vector3d ext_theta_ = Eigen::Vector3d::Zero(), ext_dt_m_ = Eigen::Vector3d::Zero();
+  Eigen::Vector3d ext_theta_backup_ = Eigen::Vector3d::Zero(), ext_dt_backup_m_ = Eigen::Vector3d::Zero();
+  Vector6d ext_sigma_ = Vector6d::Zero();
+  std::array<Matrix6d, kMaxWindowFrames> ext_rate_{};  // M_k: d [dphi; dp]_k / d xi at the estimate
   double td_s_ = 0.0;        // camera -> IMU clock (t_imu = t_cam + td)
   double td_sigma_s_ = 0.0;
   std::array<double, kMaxWindowFrames> frame_td_s_{};  // the td each frame's time was stamped with
@@ -250,9 +287,10 @@ class SlidingWindowSmoother {
   // Scattered into H_ once per linearisation instead of per landmark.
   std::vector<Matrix6d> H_pose_, H_pose_direct_;  // with / without the depths' Schur complements
   std::vector<Vector6d> b_pose_, b_pose_direct_;
-  // The time offset's row of the same system (estimate_td_): H_{pose_f, td} per frame, H_{td, td}, b_td.
-  std::array<Vector6d, kMaxWindowFrames> H_pose_td_{}, H_pose_td_direct_{};
-  double H_td_td_ = 0.0, H_td_td_direct_ = 0.0, b_td_ = 0.0, b_td_direct_ = 0.0;
+  // The globals' rows of the same system: H_{pose_f, globals} per frame, H_{globals, globals}, b.
+  std::array<Matrix6G, kMaxWindowFrames> H_pose_gl_{}, H_pose_gl_direct_{};
+  MatrixGG H_gl_gl_ = MatrixGG::Zero(), H_gl_gl_direct_ = MatrixGG::Zero();
+  GlobalVector b_gl_ = GlobalVector::Zero(), b_gl_direct_ = GlobalVector::Zero();
   double td_backup_s_ = 0.0;
   double td_min_s_ = 0.0;  // the hard bound on td (SmootherConfig::time_offset_bound_s)
   double td_max_s_ = 0.0;

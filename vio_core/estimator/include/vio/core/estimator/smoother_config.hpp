@@ -42,8 +42,13 @@ struct SmootherConfig {
   // Wheeled robots with wheel odometry: the axle's forward speed (wheel_speed_factor.hpp), fed by
   // SlidingWindowSmoother::add_wheel_speed; uses non_holonomic's forward_i and p_i_v_m, enabled or not.
   WheelSpeedConfig wheel_speed;
-  // Not in this build: the smoother refuses true (std::invalid_argument) rather than ignoring it.
-  bool estimate_extrinsics = false;   // online refinement of T_i_c
+  // Online refinement of the camera-IMU extrinsic T_i_c0 (the stereo rig moves with it: T_c0_c1 stays
+  // the calibration's): six more states shared by the window, starting from the calibration with
+  // these standard deviations (sliding_window_smoother.hpp). Observable only with rotation about two
+  // axes and acceleration; what the motion does not excite stays where the prior holds it.
+  bool estimate_extrinsics = false;
+  double extrinsic_rotation_sigma_rad = 0.05;  // per axis (about 3 deg)
+  double extrinsic_translation_sigma_m = 0.02;  // per axis
 };
 
 }  // namespace vio::core
