@@ -213,6 +213,17 @@ int run(const vio::firmware::CliOptions& opt) {
     s.time_offset_ms = 1e3 * estimator.time_offset_s();
     if (cfg.smoother.estimate_time_offset) s.time_offset_sigma_ms = 1e3 * estimator.time_offset_sigma_s();
     s.time_offset_clamps = estimator.time_offset_clamps();
+    if (cfg.smoother.estimate_extrinsics) {
+      s.extrinsic_estimated = true;
+      const Eigen::Matrix<double, 6, 1> xi = estimator.extrinsic_correction(), sigma = estimator.extrinsic_sigma();
+      for (int i = 0; i < 3; ++i) {
+        const auto k = static_cast<std::size_t>(i);
+        s.extrinsic_rotation_deg[k] = xi[i] * 180.0 / M_PI;
+        s.extrinsic_translation_m[k] = xi[3 + i];
+        s.extrinsic_rotation_sigma_deg[k] = sigma[i] * 180.0 / M_PI;
+        s.extrinsic_translation_sigma_m[k] = sigma[3 + i];
+      }
+    }
     s.lossless = sources.lossless();
     const firmware::VisualInertialEstimatorCounters counters = estimator.counters();
     s.estimator_resets = counters.resets;

@@ -3,6 +3,7 @@
 #include <sys/resource.h>
 
 #include <cerrno>
+#include <cmath>
 #include <cstdio>
 #include <cstring>
 #include <sstream>
@@ -87,6 +88,17 @@ std::string to_json(const RunStats& s) {
   o << "  \"time_offset_ms\": " << num(s.time_offset_ms) << ",\n";
   o << "  \"time_offset_sigma_ms\": " << (s.time_offset_sigma_ms >= 0 ? num(s.time_offset_sigma_ms) : "null") << ",\n";
   o << "  \"time_offset_clamps\": " << s.time_offset_clamps << ",\n";
+  o << "  \"extrinsic_correction\": ";
+  if (s.extrinsic_estimated) {
+    auto triple = [](const std::array<double, 3>& v) {
+      return "[" + num(v[0]) + ", " + num(v[1]) + ", " + num(v[2]) + "]";
+    };
+    o << "{\"rotation_deg\": " << triple(s.extrinsic_rotation_deg) << ", \"translation_m\": "
+      << triple(s.extrinsic_translation_m) << ", \"rotation_sigma_deg\": " << triple(s.extrinsic_rotation_sigma_deg)
+      << ", \"translation_sigma_m\": " << triple(s.extrinsic_translation_sigma_m) << "},\n";
+  } else {
+    o << "null,\n";
+  }
   o << "  \"reprojection_rms_px\": {\"mean\": " << num(s.reprojection_rms_px_mean)
     << ", \"recent\": " << num(s.reprojection_rms_px_recent) << "},\n";
   o << "  \"reset_count\": " << s.estimator_resets << ",\n";
@@ -164,6 +176,12 @@ std::string to_summary(const RunStats& s) {
   o << "td:     " << num(s.time_offset_ms) << " ms camera -> IMU"
     << (s.time_offset_sigma_ms >= 0 ? " (online estimate, sigma " + num(s.time_offset_sigma_ms) + " ms)" : " (calibration)")
     << (s.time_offset_clamps > 0 ? ", held at its bound in " + std::to_string(s.time_offset_clamps) + " steps" : "") << "\n";
+  if (s.extrinsic_estimated) {
+    auto norm = [](const std::array<double, 3>& v) { return std::sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2]); };
+    o << "T_i_c:  online estimate, turned " << num(norm(s.extrinsic_rotation_deg)) << " deg (sigma "
+      << num(norm(s.extrinsic_rotation_sigma_deg)) << ") and moved " << num(1e2 * norm(s.extrinsic_translation_m))
+      << " cm (sigma " << num(1e2 * norm(s.extrinsic_translation_sigma_m)) << ") from the calibration\n";
+  }
   o << "cpu:    " << num(s.cpu_total_s) << " s total;";
   for (const auto& t : p.thread_cpu) o << ' ' << t.name << ' ' << num(t.cpu_s) << " s;";
   o << "\npeak RSS " << num(s.peak_rss_mb) << " MB\n";

@@ -1,6 +1,7 @@
 #pragma once
 // The statistics of one run, written as one JSON object (--stats-out) and as a human summary.
 // Keys are a contract scripts rely on (see docs/stats.md); a figure not measured is null.
+#include <array>
 #include <cstdint>
 #include <optional>
 #include <string>
@@ -30,6 +31,11 @@ struct RunStats {
   double time_offset_ms = 0.0;
   double time_offset_sigma_ms = -1.0;
   std::uint64_t time_offset_clamps = 0;  // LM steps that ended at the hard bound on td
+  // cam0's extrinsic at the end, when refined online: its correction from the calibration (rotation
+  // vector in deg, translation in m, body frame) and their standard deviations.
+  bool extrinsic_estimated = false;
+  std::array<double, 3> extrinsic_rotation_deg{}, extrinsic_translation_m{};
+  std::array<double, 3> extrinsic_rotation_sigma_deg{}, extrinsic_translation_sigma_m{};
   // RMS reprojection error after each solve, px: mean over the used frames, and the last ~5 s.
   double reprojection_rms_px_mean = 0.0;
   double reprojection_rms_px_recent = 0.0;

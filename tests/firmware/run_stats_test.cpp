@@ -17,7 +17,8 @@ TEST(RunStats, JsonHasEveryKeyScriptsRelyOn) {
   for (const char* key : {"frames_in", "frames_processed", "frames_dropped", "imu_in", "imu_dropped", "poses_out",
                           "pose_rate_hz", "can_frames_out", "can_frames_failed", "latency_imu_to_can_us",
                           "frame_processing_ms", "frame_cpu_ms", "cpu_s", "wall_s", "peak_rss_mb", "init_time_s", "reset_count",
-                          "status_share", "init_mode", "time_offset_ms", "time_offset_sigma_ms", "time_offset_clamps", "reprojection_rms_px"}) {
+                          "status_share", "init_mode", "time_offset_ms", "time_offset_sigma_ms", "time_offset_clamps", "extrinsic_correction",
+                          "reprojection_rms_px"}) {
     EXPECT_NE(json.find(std::string("\"") + key + "\":"), std::string::npos) << key << " missing in\n" << json;
   }
   EXPECT_NE(json.find("\"init_mode\": \"static\""), std::string::npos) << json;
@@ -47,6 +48,24 @@ TEST(RunStats, TimeOffsetSaysWhetherItWasEstimated) {
   EXPECT_NE(to_json(s).find("\"time_offset_ms\": -16.9"), std::string::npos) << to_json(s);
   EXPECT_NE(to_json(s).find("\"time_offset_sigma_ms\": 2.2"), std::string::npos) << to_json(s);
   EXPECT_NE(to_summary(s).find("(online estimate, sigma 2.2 ms)"), std::string::npos) << to_summary(s);
+}
+
+TEST(RunStats, ExtrinsicCorrectionIsNullUnlessEstimated) {
+  RunStats s;
+  EXPECT_NE(to_json(s).find("\"extrinsic_correction\": null"), std::string::npos) << to_json(s);
+  EXPECT_EQ(to_summary(s).find("T_i_c:"), std::string::npos) << to_summary(s);
+  s.extrinsic_estimated = true;
+  s.extrinsic_rotation_deg = {0.0, 3.0, 4.0};
+  s.extrinsic_translation_m = {0.01, 0.0, 0.0};
+  s.extrinsic_rotation_sigma_deg = {0.25, 0.25, 1.0};
+  s.extrinsic_translation_sigma_m = {0.02, 0.02, 0.02};
+  const std::string json = to_json(s);
+  EXPECT_NE(json.find("\"extrinsic_correction\": {\"rotation_deg\": [0, 3, 4], \"translation_m\": [0.01, 0, 0], "
+                      "\"rotation_sigma_deg\": [0.25, 0.25, 1], \"translation_sigma_m\": [0.02, 0.02, 0.02]}"),
+            std::string::npos)
+      << json;
+  EXPECT_NE(to_summary(s).find("T_i_c:  online estimate, turned 5 deg"), std::string::npos) << to_summary(s);
+  EXPECT_NE(to_summary(s).find("moved 1 cm"), std::string::npos) << to_summary(s);
 }
 
 TEST(RunStats, LosslessReplayDoesNotCallQueueingLatency) {

@@ -15,6 +15,7 @@
 #include <opencv2/imgcodecs.hpp>
 
 #include "fault_case_support.hpp"
+#include "vio/core/imu/so3.hpp"
 
 namespace vio::firmware {
 namespace {
@@ -26,6 +27,9 @@ struct CameraCase {
   tools::SimulationStats injected;
   double time_offset_ms = 0.0;  // the estimator's at the end
   double time_offset_sigma_ms = 0.0;
+  Eigen::Matrix<double, 6, 1> extrinsic_correction = Eigen::Matrix<double, 6, 1>::Zero();  // the estimator's at the end
+  Eigen::Matrix<double, 6, 1> extrinsic_sigma = Eigen::Matrix<double, 6, 1>::Zero();
+  Eigen::Isometry3d T_i_c_end = Eigen::Isometry3d::Identity();  // the extrinsic the smoother ended with
 };
 
 fs::path case_dir(const std::string& name) {
@@ -58,6 +62,9 @@ CameraCase replay_case(const fs::path& dir, const char* what,
   out.counters = vi.counters();
   out.time_offset_ms = 1e3 * vi.time_offset_s();
   out.time_offset_sigma_ms = 1e3 * vi.time_offset_sigma_s();
+  out.extrinsic_correction = vi.extrinsic_correction();
+  out.extrinsic_sigma = vi.extrinsic_sigma();
+  out.T_i_c_end = vi.smoother().camera_extrinsic();
   print(what, out.f.r);
   print_transitions(out.f.r);
   return out;
@@ -153,8 +160,8 @@ TEST(VisualInertialCameraInputFaults, WrongExtrinsicDegradesButDoesNotDiverge) {
   // camera's attitude to the map and the body's attitude to gravity consistent through T_i_c, so a
   // wrong T_i_c turns the published body orientation against the path it travels. Measured here:
   // rotation ATE 9.2 deg rotated, 2.1 deg inverted, 0.6 deg right; on the 60 s corridor 10 deg about
-  // the camera's vertical gave 10.0 deg (0.5 deg right). This is the silent part of the fault: it is
-  // measured here, not detected (that needs online extrinsic refinement, issue 4).
+  // the camera's vertical gave 10.0 deg (0.5 deg right). This is the silent part of the fault with a
+  // fixed extrinsic; refined online it goes (WrongExtrinsicIsRefinedOnline).
   EXPECT_LT(right.f.r.ate_rotation_rmse_deg, 2.0);
   EXPECT_GT(rotated.f.r.ate_rotation_rmse_deg, right.f.r.ate_rotation_rmse_deg);
   fault_table_row("calibration: T_i_c rotated 10 deg / given inverted (T_c_i)",
@@ -166,6 +173,71 @@ TEST(VisualInertialCameraInputFaults, WrongExtrinsicDegradesButDoesNotDiverge) {
                          inverted.f.r.ate_rotation_rmse_deg, right.f.r.ate_rmse_m, right.f.r.ate_rotation_rmse_deg,
                          static_cast<unsigned long long>(rotated.counters.resets),
                          static_cast<unsigned long long>(inverted.counters.resets)));
+}
+
+// The same 10 deg error with the extrinsic refined online (estimator.smoother.estimate_extrinsics).
+// The corridor is a straight drive along the camera's optical axis: rotating the camera about that
+// axis (with the map about the line it drives on) changes no image and no IMU sample, so that part of
+// the extrinsic is unobservable here and stays where the prior (1 deg) holds it, give or take the
+// estimator's drift; the other two axes are observed (the camera's view of the heading and the
+// gravity-levelled map). Measured: 10 deg (2.8, 9.4, 1.9 about the camera's x, y, z) -> about 0.3,
+// 0.4, 2.6 deg, and the published orientation is right again (rotation ATE 9.1 deg fixed -> 0.5-0.7).
+TEST(VisualInertialCameraInputFaults, WrongExtrinsicIsRefinedOnline) {
+  const fs::path dir = case_dir("vio_fw_vi_extrinsic_online");
+  (void)simulate_into(dir, fault_sim_config("", 12.0));
+  const Eigen::Isometry3d T_true = cam0_of(dir).T_i_c;
+  auto online = [](VisualInertialEstimatorConfig& c) { c.smoother.estimate_extrinsics = true; };
+  auto rotate = [](core::CameraCalibration& cam) {
+    const Eigen::Vector3d axis = Eigen::Vector3d(0.3, 1.0, 0.2).normalized();
+    cam.T_i_c.linear() = cam.T_i_c.linear() * Eigen::AngleAxisd(10.0 * M_PI / 180.0, axis).toRotationMatrix();
+  };
+  const CameraCase rotated = replay_case(dir, "T_i_c rotated 10 deg, refined online", rotate, online);
+  const CameraCase right = replay_case(dir, "T_i_c right, refined online", {}, online);
+  fs::remove_all(dir);
+  auto rotation_error_deg = [&T_true](const CameraCase& c) {
+    return core::so3_log(T_true.linear().transpose() * c.T_i_c_end.linear()).norm() * 180.0 / M_PI;
+  };
+  auto translation_error_m = [&T_true](const CameraCase& c) {
+    return (c.T_i_c_end.translation() - T_true.translation()).norm();
+  };
+  // The error left, about the true camera's axes (z the optical axis).
+  auto error_c_deg = [&T_true](const CameraCase& c) -> Eigen::Vector3d {
+    return T_true.linear().transpose() * core::so3_log(c.T_i_c_end.linear() * T_true.linear().transpose()) * 180.0 / M_PI;
+  };
+  for (const CameraCase* c : {&rotated, &right}) {
+    const Eigen::Vector3d e = error_c_deg(*c);
+    std::printf("extrinsic at the end: %.3f deg (about the camera's x %.2f, y %.2f, z %.2f), %.4f m from the truth; "
+                "correction %.3f deg, sigma %.3f deg / %.4f m\n",
+                rotation_error_deg(*c), e.x(), e.y(), e.z(), translation_error_m(*c),
+                c->extrinsic_correction.head<3>().norm() * 180.0 / M_PI, c->extrinsic_sigma.head<3>().norm() * 180.0 / M_PI,
+                c->extrinsic_sigma.tail<3>().norm());
+  }
+  expect_common(rotated, 0.1);
+  expect_common(right, 0.1);
+  EXPECT_LT(rotated.f.r.ate_rotation_rmse_deg, 2.0) << "the published orientation is right again";
+  EXPECT_LT(right.f.r.ate_rotation_rmse_deg, 2.0);
+  for (const CameraCase* c : {&rotated, &right}) {
+    const Eigen::Vector3d e = error_c_deg(*c);
+    EXPECT_LT(std::abs(e.x()), 1.0) << "observed";
+    EXPECT_LT(std::abs(e.y()), 1.0) << "observed";
+    EXPECT_LT(std::abs(e.z()), 5.0) << "not observed: held by the prior";
+    // The sigmas say which: two axes well below the prior's 1 deg, one at it.
+    const Eigen::Vector3d sigma_deg = c->extrinsic_sigma.head<3>() * 180.0 / M_PI;
+    int observed = 0;
+    for (int i = 0; i < 3; ++i) observed += sigma_deg[i] < 0.5 ? 1 : 0;
+    EXPECT_EQ(observed, 2) << sigma_deg.transpose();
+    EXPECT_GT(sigma_deg.maxCoeff(), 0.5);
+    EXPECT_LT(translation_error_m(*c), 0.02);
+  }
+  const Eigen::Vector3d er = error_c_deg(rotated), eg = error_c_deg(right);
+  fault_table_row("calibration: T_i_c rotated 10 deg (2.8 / 9.4 / 1.9 about the camera's x / y / z), refined online "
+                  "(estimate_extrinsics)",
+                  "as above, ATE < 0.1 m; rotation ATE < 2 deg; the extrinsic within 1 deg of the truth about x and y "
+                  "(observed), within 5 deg about the optical axis z (unobservable on a straight drive), also from the right one",
+                  format("extrinsic error at the end %.2f / %.2f / %.2f deg (right calibration: %.2f / %.2f / %.2f); "
+                         "ATE rmse %.3f m / %.1f deg (right calibration %.3f m / %.1f deg)",
+                         er.x(), er.y(), er.z(), eg.x(), eg.y(), eg.z(), rotated.f.r.ate_rmse_m,
+                         rotated.f.r.ate_rotation_rmse_deg, right.f.r.ate_rmse_m, right.f.r.ate_rotation_rmse_deg));
 }
 
 TEST(VisualInertialCameraInputFaults, TwoSecondsWithoutFrames) {

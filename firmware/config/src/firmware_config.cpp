@@ -501,6 +501,10 @@ std::vector<Field> make_table() {
   t.push_back(number(sm + "time_offset_sigma_s", 0.0, true, 1.0, [](F& c) -> double& { return c.smoother.time_offset_sigma_s; }));
   t.push_back(number(sm + "time_offset_bound_s", 0.0, true, 1.0, [](F& c) -> double& { return c.smoother.time_offset_bound_s; }));
   t.push_back(boolean(sm + "estimate_extrinsics", [](F& c) -> bool& { return c.smoother.estimate_extrinsics; }));
+  t.push_back(number(sm + "extrinsic_rotation_sigma_rad", 0.0, true, 1.0,
+                     [](F& c) -> double& { return c.smoother.extrinsic_rotation_sigma_rad; }));
+  t.push_back(number(sm + "extrinsic_translation_sigma_m", 0.0, true, 1.0,
+                     [](F& c) -> double& { return c.smoother.extrinsic_translation_sigma_m; }));
   const std::string nh = sm + "non_holonomic.";
   t.push_back(boolean(nh + "enabled", [](F& c) -> bool& { return c.smoother.non_holonomic.enabled; }));
   t.push_back(vector3(nh + "forward_axis", true, [](F& c) -> Eigen::Vector3d& { return c.smoother.non_holonomic.forward_i; }));

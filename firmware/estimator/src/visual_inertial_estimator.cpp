@@ -52,10 +52,23 @@ VisualInertialEstimator::VisualInertialEstimator(const VisualInertialEstimatorCo
       front_end_(config.front_end, noise, cam0, cam1, out),
       dead_reckoning_(smoother_.effective_noise()) {
   pending_.features.reserve(2 * config.front_end.detector.max_features + 16);
-  publish_time_offset();
+  publish_online_calibration();
 }
 
-void VisualInertialEstimator::publish_time_offset() {
+Eigen::Matrix<double, 6, 1> VisualInertialEstimator::load_extrinsic(int first) const noexcept {
+  Eigen::Matrix<double, 6, 1> v;
+  for (int i = 0; i < 6; ++i) {
+    v[i] = static_cast<double>(extrinsic_n_[static_cast<std::size_t>(first + i)].load(std::memory_order_relaxed)) * 1e-9;
+  }
+  return v;
+}
+
+void VisualInertialEstimator::publish_online_calibration() {
+  const Eigen::Matrix<double, 6, 1> xi = smoother_.extrinsic_correction(), sigma = smoother_.extrinsic_sigma();
+  for (int i = 0; i < 6; ++i) {
+    extrinsic_n_[static_cast<std::size_t>(i)].store(std::llround(xi[i] * 1e9), std::memory_order_relaxed);
+    extrinsic_n_[static_cast<std::size_t>(6 + i)].store(std::llround(sigma[i] * 1e9), std::memory_order_relaxed);
+  }
   const auto td_ns = static_cast<std::int64_t>(std::llround(smoother_.time_offset_s() * 1e9));
   td_ns_.store(td_ns, std::memory_order_relaxed);
   td_sigma_ns_.store(static_cast<std::int64_t>(std::llround(smoother_.time_offset_sigma_s() * 1e9)),
@@ -386,7 +399,7 @@ void VisualInertialEstimator::use_tracked(const core::TrackedFrame& tracked) noe
   const double recent = reprojection_rms_recent_px_.load(std::memory_order_relaxed);
   const double alpha = std::max(1.0 / static_cast<double>(used), kReprojectionAverageAlpha);
   reprojection_rms_recent_px_.store(recent + alpha * (u.reprojection_rms_px - recent), std::memory_order_relaxed);
-  if (config_.smoother.estimate_time_offset) publish_time_offset();
+  if (config_.smoother.estimate_time_offset || config_.smoother.estimate_extrinsics) publish_online_calibration();
   const core::WindowState& x = smoother_.newest();
   if (diverged(x)) {
     restart_from(last_good_, true);

@@ -34,6 +34,7 @@
 //      restarts, and in counters().commanded_resets on its own.
 // Front end and smoother allocate up front; OpenCV's calls inside the front end still allocate
 // (measured in tests/vio_core/frontend_alloc_test), the smoother does not.
+#include <array>
 #include <atomic>
 #include <cstdint>
 #include <memory>
@@ -162,6 +163,11 @@ class VisualInertialEstimator final : public SampleSink, public WheelSpeedObserv
   double time_offset_sigma_s() const noexcept { return static_cast<double>(td_sigma_ns_.load(std::memory_order_relaxed)) * 1e-9; }
   // LM steps that ended at the hard bound on td (SmootherConfig::time_offset_bound_s).
   std::uint64_t time_offset_clamps() const noexcept { return td_clamps_.load(std::memory_order_relaxed); }
+  // The online correction of cam0's extrinsic from the calibration, xi = [theta (rad); dt (m)]
+  // (SlidingWindowSmoother::extrinsic_correction), and its standard deviations; zeros when
+  // SmootherConfig::estimate_extrinsics is off.
+  Eigen::Matrix<double, 6, 1> extrinsic_correction() const noexcept { return load_extrinsic(0); }
+  Eigen::Matrix<double, 6, 1> extrinsic_sigma() const noexcept { return load_extrinsic(6); }
   // Estimator thread only (tests, diagnostics).
   const core::SlidingWindowSmoother& smoother() const { return smoother_; }
   const core::SmootherUpdate& last_update() const { return last_update_; }
@@ -181,7 +187,9 @@ class VisualInertialEstimator final : public SampleSink, public WheelSpeedObserv
   void note_init_time(std::int64_t ns, std::uint8_t kind) noexcept;  // kind as counters().first_start
   void try_dynamic_start(const core::TrackedFrame& tracked);
   void enter_dead_reckoning();
-  void publish_time_offset();
+  // td, the extrinsic and their sigmas into the atomics other threads read.
+  void publish_online_calibration();
+  Eigen::Matrix<double, 6, 1> load_extrinsic(int first) const noexcept;
   void publish_dead_reckoning();
   void use(const FrontEndResult& r) noexcept;
   void use_tracked(const core::TrackedFrame& tracked) noexcept;
@@ -215,6 +223,7 @@ class VisualInertialEstimator final : public SampleSink, public WheelSpeedObserv
   std::atomic<std::int64_t> init_time_ns_{-1};
   std::atomic<std::int64_t> td_ns_{0}, td_sigma_ns_{0};  // the smoother's, after each frame
   std::atomic<std::uint64_t> td_clamps_{0};
+  std::array<std::atomic<std::int64_t>, 12> extrinsic_n_{};  // correction then sigmas, in nrad / nm
   std::atomic<std::uint8_t> reset_count_{0};
   std::atomic<std::int64_t> reset_after_ns_{INT64_MAX};  // INT64_MAX: no request
   std::atomic<std::uint64_t> commanded_resets_{0};

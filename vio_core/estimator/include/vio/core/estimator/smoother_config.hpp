@@ -45,9 +45,11 @@ struct SmootherConfig {
   // Online refinement of the camera-IMU extrinsic T_i_c0 (the stereo rig moves with it: T_c0_c1 stays
   // the calibration's): six more states shared by the window, starting from the calibration with
   // these standard deviations (sliding_window_smoother.hpp). Observable only with rotation about two
-  // axes and acceleration; what the motion does not excite stays where the prior holds it.
+  // axes and acceleration; what the motion does not excite stays near where the prior holds it, and
+  // drifts further the looser the prior (the simulated corridor, 12 s, about the optical axis from
+  // the right calibration: 0.8 deg with 1 deg, 5.5 deg with 3 deg; vi_camera_input_faults_test).
   bool estimate_extrinsics = false;
-  double extrinsic_rotation_sigma_rad = 0.05;  // per axis (about 3 deg)
+  double extrinsic_rotation_sigma_rad = 0.0175;  // per axis (1 deg)
   double extrinsic_translation_sigma_m = 0.02;  // per axis
 };
 
