@@ -112,6 +112,57 @@ TEST(InverseDepthReprojection, StereoAtTheAnchorDependsOnlyOnDepth) {
   check_reprojection_jacobians(x, x, T_i_c0, T_i_c1, 0.2);
 }
 
+TEST(InverseDepthReprojection, ExtrinsicJacobianMatchesNumericalDifferentiation) {
+  // r as a function of cam0's extrinsic coordinates xi = [theta; dt] (T_i_c0 = (Exp(theta) R_cal,
+  // t_cal + dt), T_i_c1 = T_i_c0 T_c0_c1): host cam0 in one frame, target cam0 or cam1 in another or
+  // (stereo at the anchor) the same one. The chain d r / d host M_host + d r / d target M_target
+  // against central differences in each coordinate, at a theta far from zero (Jl matters).
+  std::mt19937 rng(23);
+  const Eigen::Vector3d b(0.12, -0.07, 1.0);
+  const Eigen::Vector2d obs(0.05, 0.02);
+  for (int trial = 0; trial < 30; ++trial) {
+    Eigen::Isometry3d T_cal = Eigen::Isometry3d::Identity(), T_c0_c1 = Eigen::Isometry3d::Identity();
+    T_cal.linear() = random_rotation(rng, 0.3);
+    T_cal.translation() = Eigen::Vector3d(0.05, -0.02, 0.01);
+    T_c0_c1.linear() = random_rotation(rng, 0.02);
+    T_c0_c1.translation() = Eigen::Vector3d(0.11, 0.002, -0.001);
+    const Eigen::Vector3d theta = 0.2 * so3_log(random_rotation(rng));
+    const Eigen::Vector3d dt(0.01, 0.02, -0.015);
+    const BodyPose host{random_rotation(rng, 0.5), Eigen::Vector3d(0.1, 0.2, 0.3)};
+    const bool anchor = trial % 3 == 2;
+    const BodyPose target =
+        anchor ? host : BodyPose{host.R_w_i * random_rotation(rng, 0.05), host.p_w + Eigen::Vector3d(0.3, -0.1, 0.05)};
+    const bool cam1 = anchor || trial % 3 == 1;
+    auto residual = [&](const Eigen::Matrix<double, 6, 1>& xi, Eigen::Vector2d& r, ReprojectionJacobians* J) {
+      Eigen::Isometry3d T_i_c0 = Eigen::Isometry3d::Identity();
+      T_i_c0.linear() = so3_exp(xi.head<3>()) * T_cal.linear();
+      T_i_c0.translation() = T_cal.translation() + xi.tail<3>();
+      const Eigen::Isometry3d T_i_ct = cam1 ? T_i_c0 * T_c0_c1 : T_i_c0;
+      return inverse_depth_reprojection(host, target, T_i_c0, T_i_ct, b, 0.3, obs, r, J);
+    };
+    Eigen::Matrix<double, 6, 1> xi0;
+    xi0 << theta, dt;
+    Eigen::Vector2d r0;
+    ReprojectionJacobians J;
+    ASSERT_TRUE(residual(xi0, r0, &J));
+    Eigen::Matrix<double, 2, 6> J_xi = J.d_host * extrinsic_pose_jacobian(host, theta, xi0.tail<3>() + T_cal.translation());
+    J_xi.noalias() += J.d_target * extrinsic_pose_jacobian(target, theta, xi0.tail<3>() + T_cal.translation());
+    const double eps = 1e-6;
+    for (int k = 0; k < 6; ++k) {
+      Eigen::Matrix<double, 6, 1> d = Eigen::Matrix<double, 6, 1>::Zero();
+      d[k] = eps;
+      Eigen::Vector2d rp, rm;
+      ASSERT_TRUE(residual(xi0 + d, rp, nullptr));
+      ASSERT_TRUE(residual(xi0 - d, rm, nullptr));
+      EXPECT_LT(((rp - rm) / (2 * eps) - J_xi.col(k)).norm(), 1e-7) << "trial " << trial << " column " << k;
+    }
+    // Stereo at the anchor depends on the extrinsic only through the rig, which moves with it.
+    if (anchor) {
+      EXPECT_LT(J_xi.norm(), 1e-9);
+    }
+  }
+}
+
 TEST(InverseDepthReprojection, PreparedHostAndTargetGiveTheSameResidualAndJacobians) {
   // The smoother's linearisation path (host and target parts computed once) against the reference
   // function, mono and stereo-at-the-anchor, and the same refusal behind the camera.

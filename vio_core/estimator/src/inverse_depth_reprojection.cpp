@@ -43,6 +43,22 @@ bool inverse_depth_reprojection(const BodyPose& host, const BodyPose& target, co
   return true;
 }
 
+Eigen::Matrix<double, 6, 6> extrinsic_pose_jacobian(const BodyPose& x, const Eigen::Vector3d& theta,
+                                                    const Eigen::Vector3d& t_i_c0) {
+  // Exp(theta + d) = Exp(Jl(theta) d) Exp(theta): a left perturbation of R_i_c0 in the body frame,
+  // which is the body's right perturbation dphi (R_w_i Exp(dphi) R_i_c). The camera centre
+  // R_w_i t_i_c + p_w then moves by R_w_i (ddt + dphi_left x t_i_c0) under the extrinsic and by
+  // -R_w_i [t_i_c]x dphi + dp under the body pose; equal for dp = R_w_i (ddt + [t_i_c0]x dphi_left)
+  // (for cam1, t_i_c1 = R_i_c0 t_c0_c1 + t_i_c0 gives the same).
+  const Eigen::Matrix3d Jl = so3_right_jacobian(-theta);
+  Eigen::Matrix<double, 6, 6> M;
+  M.topLeftCorner<3, 3>() = Jl;
+  M.topRightCorner<3, 3>().setZero();
+  M.bottomLeftCorner<3, 3>().noalias() = x.R_w_i * hat(t_i_c0) * Jl;
+  M.bottomRightCorner<3, 3>() = x.R_w_i;
+  return M;
+}
+
 ReprojectionHost make_reprojection_host(const BodyPose& host, const Eigen::Isometry3d& T_i_ch,
                                         const Eigen::Vector3d& bearing_h, double rho) {
   ReprojectionHost h;

@@ -707,15 +707,10 @@ void SlidingWindowSmoother::assemble(double lambda) {
 }
 
 void SlidingWindowSmoother::prepare_targets() {
-  const Eigen::Matrix3d Jl = estimate_extrinsic_ ? so3_right_jacobian(-ext_theta_) : Eigen::Matrix3d::Identity();
   for (int k = 0; k < frames_; ++k) {
     const BodyPose p = camera_time_pose(k);
     if (estimate_extrinsic_) {
-      Matrix6d& M = ext_rate_[static_cast<std::size_t>(k)];
-      M.topLeftCorner<3, 3>() = Jl;
-      M.topRightCorner<3, 3>().setZero();
-      M.bottomLeftCorner<3, 3>().noalias() = p.R_w_i * hat(T_i_c0_.translation()) * Jl;
-      M.bottomRightCorner<3, 3>() = p.R_w_i;
+      ext_rate_[static_cast<std::size_t>(k)] = extrinsic_pose_jacobian(p, ext_theta_, T_i_c0_.translation());
     }
     targets_[static_cast<std::size_t>(2 * k)] = make_reprojection_target(p, T_i_c0_);
     if (stereo_) targets_[static_cast<std::size_t>(2 * k + 1)] = make_reprojection_target(p, T_i_c1_);

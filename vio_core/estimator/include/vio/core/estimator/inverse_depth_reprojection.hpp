@@ -57,6 +57,14 @@ struct ReprojectionTarget {
   Eigen::Vector3d c;      // R_ct_i t_i_ct
 };
 
+// The online extrinsic (sliding_window_smoother.hpp): cam0's T_i_c0 = (Exp(theta) R_cal, t_cal + dt)
+// with xi = [theta; dt] a coordinate, and every camera of the rig moving with it. Returns M with
+// d [dphi; dp] = M d xi: the change of body pose x that moves its cameras as that change of xi does,
+// so that d r / d xi = d r / d host M_host + d r / d target M_target:
+//   M = [Jl(theta), 0; R_w_i [t_i_c0]x Jl(theta), R_w_i]   (Jl the left Jacobian of SO(3)).
+Eigen::Matrix<double, 6, 6> extrinsic_pose_jacobian(const BodyPose& x, const Eigen::Vector3d& theta,
+                                                    const Eigen::Vector3d& t_i_c0);
+
 ReprojectionHost make_reprojection_host(const BodyPose& host, const Eigen::Isometry3d& T_i_ch,
                                         const Eigen::Vector3d& bearing_h, double rho);
 ReprojectionTarget make_reprojection_target(const BodyPose& target, const Eigen::Isometry3d& T_i_ct);

@@ -40,13 +40,10 @@
 // Online camera-IMU extrinsic (SmootherConfig::estimate_extrinsics): six more global states after
 // td, xi = [theta; dt] with T_i_c0 = (Exp(theta) R_i_c0_cal, t_i_c0_cal + dt), and the stereo rig
 // moving with cam0 (T_i_c1 = T_i_c0 T_c0_c1, T_c0_c1 the calibration's). A change of the extrinsic
-// moves every camera of frame k as a change of its body pose would: Exp(dtheta_left) on R_i_c is
-// R_w_i Exp(dphi) R_i_c with dphi = dtheta_left, and the camera centre R_w_i t_i_c + p_w moves by
-// R_w_i (ddt + [t_i_c0]x dtheta_left) (the same for cam1: its centre is R_i_c0 t_c0_c1 + t_i_c0).
-// So d r / d xi = d r / d [dphi, dp]_host M_host + d r / d [dphi, dp]_target M_target with
-//   M_k = [Jl(theta), 0; R_w_ik [t_i_c0]x Jl(theta), R_w_ik]
-// (Jl the left Jacobian of SO(3): theta is a coordinate, updated additively; R_w_ik at the frame's
-// camera time). Observable under rotation about two axes and acceleration (Mirzaei, Roumeliotis,
+// moves every camera of frame k as a change M_k d xi of its body pose would (extrinsic_pose_jacobian,
+// inverse_depth_reprojection.hpp, at the frame's camera-time pose), so d r / d xi =
+// d r / d [dphi, dp]_host M_host + d r / d [dphi, dp]_target M_target; theta is a coordinate, updated
+// additively. Observable under rotation about two axes and acceleration (Mirzaei, Roumeliotis,
 // IEEE T-RO 2008; OpenVINS calibrates it the same way inside its MSCKF); in the weak directions the
 // prior and what marginalisation kept hold it.
 // Window management after each update (VINS-Mono's two marginalisation strategies): when the window
