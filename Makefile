@@ -12,6 +12,7 @@ deps:
 	@toolchain/install-deps.sh $(if $(filter true,$(CI)),--cross --sanitize,)
 
 build: deps
+	@echo "== make $@: start $$(date -u +%T)"
 	cmake --preset release
 	cmake --build --preset release -j $(JOBS)
 
@@ -19,19 +20,23 @@ demo: build
 	@tools/demo.sh build/release
 
 test: test-release $(if $(filter true,$(CI)),test-hil test-tsan test-asan test-fuzz test-cross,)
+	@echo "== make test: done $$(date -u +%T)"
 
 test-release: build
+	@echo "== make $@: start $$(date -u +%T)"
 	ctest --preset release -j $(JOBS)
 
 # The drivers against real kernel interfaces: Debian's own kernel under qemu (docs/hil.md); the
 # guest runs one test binary at a time (RUN_SERIAL).
 test-hil: build
+	@echo "== make $@: start $$(date -u +%T)"
 	@toolchain/install-deps.sh --hil
 	ctest --test-dir build/release -L hil
 
 # TSan: the `unit` tests, less the smoother's synthetic scenarios (wheel speed included) and the moving start that runs the
 # smoother for 9 s (single-threaded numerics, minutes under TSan; the ASan+UBSan run covers them).
 test-tsan: deps
+	@echo "== make $@: start $$(date -u +%T)"
 	cmake --preset tsan
 	cmake --build --preset tsan -j $(JOBS)
 	ctest --preset tsan -j $(JOBS) -L unit \
@@ -41,12 +46,14 @@ test-tsan: deps
 # 17 passed, the paced one skips itself), but it made CI 84 of its 90 minutes, so it is not run by
 # default; the long `e2e` accuracy replays stay in the release preset only (about 10x slower here).
 test-asan: deps
+	@echo "== make $@: start $$(date -u +%T)"
 	cmake --preset asan
 	cmake --build --preset asan -j $(JOBS)
 	ctest --preset asan -j $(JOBS) -L unit
 
 # Every parser's libFuzzer target for VIO_FUZZ_SECONDS (60 s) from its seed corpus; a finding fails.
 test-fuzz:
+	@echo "== make $@: start $$(date -u +%T)"
 	@toolchain/install-deps.sh --sanitize
 	cmake --preset fuzz
 	cmake --build --preset fuzz -j $(JOBS) --target vio_fuzzers
@@ -57,6 +64,7 @@ test-fuzz:
 # 968 of the 1414 test-seconds summed over the stage's tests). The mono and stereo scenarios and the
 # mono allocation run stay, so the estimator's numerics are still checked on the target's arithmetic.
 test-cross:
+	@echo "== make $@: start $$(date -u +%T)"
 	@toolchain/install-deps.sh --cross
 	toolchain/make-arm64-sysroot.sh build/sysroot-arm64
 	cmake --preset aarch64
