@@ -53,6 +53,15 @@ void fill_process_figures(RunStats& s) {
   }
 }
 
+double observed_extrinsic_rotation_deg(const RunStats& s) {
+  if (!s.extrinsic_estimated) return 0.0;
+  double sq = 0.0;
+  for (std::size_t i = 0; i < 3; ++i) {
+    if (s.extrinsic_rotation_sigma_deg[i] < kObservedAxisSigmaDeg) sq += s.extrinsic_rotation_deg[i] * s.extrinsic_rotation_deg[i];
+  }
+  return std::sqrt(sq);
+}
+
 std::string to_json(const RunStats& s) {
   const auto& p = s.pipeline;
   std::ostringstream o;
@@ -95,7 +104,8 @@ std::string to_json(const RunStats& s) {
     };
     o << "{\"rotation_deg\": " << triple(s.extrinsic_rotation_deg) << ", \"translation_m\": "
       << triple(s.extrinsic_translation_m) << ", \"rotation_sigma_deg\": " << triple(s.extrinsic_rotation_sigma_deg)
-      << ", \"translation_sigma_m\": " << triple(s.extrinsic_translation_sigma_m) << "},\n";
+      << ", \"translation_sigma_m\": " << triple(s.extrinsic_translation_sigma_m)
+      << ", \"observed_rotation_deg\": " << num(observed_extrinsic_rotation_deg(s)) << "},\n";
   } else {
     o << "null,\n";
   }
@@ -181,6 +191,11 @@ std::string to_summary(const RunStats& s) {
     o << "T_i_c:  online estimate, turned " << num(norm(s.extrinsic_rotation_deg)) << " deg (sigma "
       << num(norm(s.extrinsic_rotation_sigma_deg)) << ") and moved " << num(1e2 * norm(s.extrinsic_translation_m))
       << " cm (sigma " << num(1e2 * norm(s.extrinsic_translation_sigma_m)) << ") from the calibration\n";
+    const double observed_deg = observed_extrinsic_rotation_deg(s);
+    if (observed_deg > kSuspectExtrinsicDeg) {
+      o << "        the calibration's T_i_c is off by about " << num(observed_deg)
+        << " deg about the axes the motion observed: recalibrate the camera-IMU extrinsic\n";
+    }
   }
   o << "cpu:    " << num(s.cpu_total_s) << " s total;";
   for (const auto& t : p.thread_cpu) o << ' ' << t.name << ' ' << num(t.cpu_s) << " s;";

@@ -55,6 +55,15 @@ struct RunStats {
   std::optional<SensorRecorderStats> recording;  // --record: "recording" in the JSON
 };
 
+// The rotation correction over the axes the motion observed (sigma below kObservedAxisSigmaDeg),
+// deg: what the online extrinsic says about the calibration. Above kSuspectExtrinsicDeg the summary
+// says to recalibrate (a wrong T_i_c is otherwise silent: the reprojection error barely shows it,
+// vi_camera_input_faults_test). On the simulated corridor: <= 0.5 deg from the right calibration,
+// about 9.4 deg from one 10 deg off. 0 when the extrinsic is not estimated.
+inline constexpr double kObservedAxisSigmaDeg = 0.5;
+inline constexpr double kSuspectExtrinsicDeg = 2.0;
+double observed_extrinsic_rotation_deg(const RunStats& s);
+
 // Fills wall-independent process figures (CPU, peak RSS) from getrusage.
 void fill_process_figures(RunStats& s);
 std::string to_json(const RunStats& s);

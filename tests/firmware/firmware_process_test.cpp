@@ -216,3 +216,27 @@ TEST(FirmwareProcess, ConfigurationReachesThePipelineAndCan) {
   EXPECT_EQ(state, position_x);
   EXPECT_EQ(other, 3 * state);  // PositionY, PositionZ, Orientation; no Velocity/AngularRate (twist 0)
 }
+
+TEST(FirmwareProcess, OnlineExtrinsicReachesTheStatistics) {
+  // estimator.smoother.estimate_extrinsics from the file to the statistics and the summary: the
+  // correction object instead of null (run_stats_test covers null). Parked (the micro dataset), the
+  // motion observes no axis: no recalibration advice.
+  std::string why;
+  if (skip_reason(why)) GTEST_SKIP() << why;
+  vio::test::ScratchDir dir("vio_process_extrinsic");
+  std::ofstream(dir / "cfg.yaml") << "sensors: {camera: {driver: replay}, imu: {driver: replay}}\n"
+                                     "estimator: {smoother: {estimate_extrinsics: true}}\n";
+  vio::test::SpawnOptions o;
+  o.stdout_file = dir / "out.txt";
+  o.stderr_file = dir / "err.txt";
+  const pid_t pid = vio::test::spawn(kBinary,
+                                     {"--config", (dir / "cfg.yaml").string(), "--replay", kDataset.string(), "--speed",
+                                      "max", "--stats-out", (dir / "s.json").string()},
+                                     o);
+  ASSERT_EQ(pid > 0 ? wait_exit(pid, 60'000 * kSlowdown) : -3, 0) << read_file(dir / "err.txt");
+  const std::string json = read_file(dir / "s.json"), summary = read_file(dir / "out.txt");
+  EXPECT_NE(json.find("\"extrinsic_correction\": {\"rotation_deg\": ["), std::string::npos) << json;
+  EXPECT_EQ(json_number(json, "observed_rotation_deg"), 0.0) << json;
+  EXPECT_NE(summary.find("T_i_c:  online estimate"), std::string::npos) << summary;
+  EXPECT_EQ(summary.find("recalibrate"), std::string::npos) << summary;
+}

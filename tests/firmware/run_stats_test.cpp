@@ -61,11 +61,20 @@ TEST(RunStats, ExtrinsicCorrectionIsNullUnlessEstimated) {
   s.extrinsic_translation_sigma_m = {0.02, 0.02, 0.02};
   const std::string json = to_json(s);
   EXPECT_NE(json.find("\"extrinsic_correction\": {\"rotation_deg\": [0, 3, 4], \"translation_m\": [0.01, 0, 0], "
-                      "\"rotation_sigma_deg\": [0.25, 0.25, 1], \"translation_sigma_m\": [0.02, 0.02, 0.02]}"),
+                      "\"rotation_sigma_deg\": [0.25, 0.25, 1], \"translation_sigma_m\": [0.02, 0.02, 0.02], "),
             std::string::npos)
       << json;
   EXPECT_NE(to_summary(s).find("T_i_c:  online estimate, turned 5 deg"), std::string::npos) << to_summary(s);
   EXPECT_NE(to_summary(s).find("moved 1 cm"), std::string::npos) << to_summary(s);
+  // Only the axes with sigma < 0.5 deg count as observed: 3 deg about y; below the 2 deg alarm
+  // only once that axis is not observed either.
+  EXPECT_DOUBLE_EQ(observed_extrinsic_rotation_deg(s), 3.0);
+  EXPECT_NE(json.find("\"observed_rotation_deg\": 3}"), std::string::npos) << json;
+  EXPECT_NE(to_summary(s).find("off by about 3 deg about the axes the motion observed: recalibrate"), std::string::npos)
+      << to_summary(s);
+  s.extrinsic_rotation_sigma_deg = {0.25, 0.8, 1.0};
+  EXPECT_DOUBLE_EQ(observed_extrinsic_rotation_deg(s), 0.0);
+  EXPECT_EQ(to_summary(s).find("recalibrate"), std::string::npos) << to_summary(s);
 }
 
 TEST(RunStats, LosslessReplayDoesNotCallQueueingLatency) {
