@@ -34,7 +34,8 @@ test-hil: build
 	ctest --test-dir build/release -L hil
 
 # TSan: the `unit` tests, less the smoother's synthetic scenarios (wheel speed included) and the moving start that runs the
-# smoother for 9 s (single-threaded numerics, minutes under TSan; the ASan+UBSan run covers them).
+# smoother for 9 s (single-threaded numerics, minutes under TSan; the ASan+UBSan run covers the mono and stereo
+# scenarios, the moving start and the allocation runs).
 test-tsan: deps
 	@echo "== make $@: start $$(date -u +%T)"
 	cmake --preset tsan
@@ -42,14 +43,18 @@ test-tsan: deps
 	ctest --preset tsan -j $(JOBS) -L unit \
 	  -E '^(SlidingWindowSmoother\.([A-Za-z]+StaysOnTheTrajectory|EstimatesTheCameraImuTimeOffsetOnline|TimeOffsetStaysWithinItsHardBound|Refines[A-Za-z]+)|SmootherAlloc\.[A-Za-z]+Allocates?Nothing|SmootherWheelSpeed\.(FixesTheScaleOfAMonocularDrive|WorksWithoutTheNonHolonomicFactor|AWrongWheelScaleDragsTheTrajectoryScale|AHoleInTheFeedLeavesThoseStatesWithoutTheFactor)|VisualInertialInitializer\.MovingStartInitialisesAndTheSmootherTracks)$$'
 
-# ASan+UBSan: the `unit` tests. The fault matrix passes here too (`ctest --preset asan -L faults`:
-# 17 passed, the paced one skips itself), but it made CI 84 of its 90 minutes, so it is not run by
-# default; the long `e2e` accuracy replays stay in the release preset only (about 10x slower here).
+# ASan+UBSan: the `unit` tests, less the smoother's synthetic accuracy scenarios for the time offset,
+# the extrinsic and the wheel speed (1.5-3 min each here, 815 test-seconds together; the same code
+# runs here in the allocation runs, SmootherAlloc.*, with each of those options on). The fault matrix
+# passes here too (`ctest --preset asan -L faults`: 17 passed, the paced one skips itself), but it made
+# CI 84 of its 90 minutes, so it is not run by default; the long `e2e` accuracy replays stay in the
+# release preset only (about 10x slower here).
 test-asan: deps
 	@echo "== make $@: start $$(date -u +%T)"
 	cmake --preset asan
 	cmake --build --preset asan -j $(JOBS)
-	ctest --preset asan -j $(JOBS) -L unit
+	ctest --preset asan -j $(JOBS) -L unit \
+	  -E '^(SlidingWindowSmoother\.(EstimatesTheCameraImuTimeOffsetOnline|TimeOffsetStaysWithinItsHardBound|Refines[A-Za-z]+)|SmootherWheelSpeed\.(FixesTheScaleOfAMonocularDrive|WorksWithoutTheNonHolonomicFactor|AWrongWheelScaleDragsTheTrajectoryScale|AHoleInTheFeedLeavesThoseStatesWithoutTheFactor))$$'
 
 # Every parser's libFuzzer target for VIO_FUZZ_SECONDS (60 s) from its seed corpus; a finding fails.
 test-fuzz:
