@@ -536,7 +536,7 @@ double SlidingWindowSmoother::landmark_terms(int li, bool jacobians) {
       // Jacobians above are taken at the camera-time pose: for the rotation that is the state's
       // right perturbation turned by Exp(w dt) (dt <= a few tens of ms), left out.
       if (td_g_ >= 0) J_gl.col(td_g_) = J.d_host * host_rate + J.d_target * camera_time_rate(t);
-      // The extrinsic moves host and target cameras as their bodies' poses would (M_k, header).
+      // The extrinsic moves host and target cameras as their bodies' poses would (extrinsic_pose_jacobian).
       if (ext_g_ >= 0) {
         J_gl.middleCols<6>(ext_g_).noalias() =
             J.d_host * ext_rate_[static_cast<std::size_t>(h)] + J.d_target * ext_rate_[static_cast<std::size_t>(t)];
