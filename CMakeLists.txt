@@ -8,6 +8,8 @@ option(VIO_NATIVE "Tune for the build machine's CPU (-march=native); breaks cros
 set(VIO_SANITIZE "" CACHE STRING "Sanitizers for every project target: '', 'address;undefined' or 'thread'")
 option(VIO_BUILD_TESTS "Build the test suite" ON)
 option(VIO_BUILD_BENCHMARKS "Build the Google Benchmark programs" ON)
+set(VIO_TEST_LABELS "" CACHE STRING
+  "Build and register only the test programs of these CTest labels (e.g. 'unit'); empty: all")
 
 set(CMAKE_CXX_STANDARD 20)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)

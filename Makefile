@@ -45,10 +45,11 @@ test-tsan: deps
 
 # ASan+UBSan: the `unit` tests, less the smoother's synthetic accuracy scenarios for the time offset,
 # the extrinsic and the wheel speed (1.5-3 min each here, 815 test-seconds together; the same code
-# runs here in the allocation runs, SmootherAlloc.*, with each of those options on). The fault matrix
-# passes here too (`ctest --preset asan -L faults`: 17 passed, the paced one skips itself), but it made
-# CI 84 of its 90 minutes, so it is not run by default; the long `e2e` accuracy replays stay in the
-# release preset only (about 10x slower here).
+# runs here in the allocation runs, SmootherAlloc.*, with each of those options on). The sanitizer and
+# cross presets build only the `unit` programs (VIO_TEST_LABELS). The fault matrix passes here too
+# (configure with -DVIO_TEST_LABELS='unit;faults', then `ctest --preset asan -L faults`: 17 passed, the
+# paced one skips itself), but it made CI 84 of its 90 minutes, so it is not run by default; the long
+# `e2e` accuracy replays stay in the release preset only (about 10x slower here).
 test-asan: deps
 	@echo "== make $@: start $$(date -u +%T)"
 	cmake --preset asan

@@ -62,11 +62,17 @@ endfunction()
 # One label per program: gtest_discover_tests writes the properties unquoted, so a list would be
 # split into property/value pairs. The fault matrix is label `faults` and long end-to-end replays
 # `e2e` (both run by the release preset; the sanitizer and cross presets run `unit`).
+# A program whose label is not in VIO_TEST_LABELS (when that is set) is defined but left out of `all`
+# and of CTest: the sanitizer and cross presets run only `unit`, so they need not compile the rest.
 function(vio_add_test name)
   cmake_parse_arguments(A "" "TIMEOUT" "LABELS;SOURCES;LIBS" ${ARGN})
   add_executable(${name} ${A_SOURCES})
   vio_target_defaults(${name})
   target_link_libraries(${name} PRIVATE ${A_LIBS} GTest::gtest GTest::gtest_main)
+  if(VIO_TEST_LABELS AND NOT A_LABELS IN_LIST VIO_TEST_LABELS)
+    set_target_properties(${name} PROPERTIES EXCLUDE_FROM_ALL TRUE)
+    return()
+  endif()
   if(NOT A_TIMEOUT)
     set(A_TIMEOUT 120)
   endif()
