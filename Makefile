@@ -41,7 +41,7 @@ test-tsan: deps
 	cmake --preset tsan
 	cmake --build --preset tsan -j $(JOBS)
 	ctest --preset tsan -j $(JOBS) -L unit \
-	  -E '^(SlidingWindowSmoother\.([A-Za-z]+StaysOnTheTrajectory|EstimatesTheCameraImuTimeOffsetOnline|TimeOffsetStaysWithinItsHardBound|Refines[A-Za-z]+)|SmootherAlloc\.[A-Za-z]+Allocates?Nothing|SmootherWheelSpeed\.(FixesTheScaleOfAMonocularDrive|WorksWithoutTheNonHolonomicFactor|AWrongWheelScaleDragsTheTrajectoryScale|AHoleInTheFeedLeavesThoseStatesWithoutTheFactor)|VisualInertialInitializer\.MovingStartInitialisesAndTheSmootherTracks)$$'
+	  -E '^(SlidingWindowSmoother\.([A-Za-z]+StaysOnTheTrajectory|EstimatesTheCameraImuTimeOffsetOnline|TimeOffsetStaysWithinItsHardBound|Refines[A-Za-z]+)|SmootherAlloc\.[A-Za-z]+Allocates?Nothing|SmootherWheelSpeed\.(FixesTheScaleOfAMonocularDrive|WorksWithoutTheNonHolonomicFactor|AWrongWheelScaleDragsTheTrajectoryScale|AHoleInTheFeedLeavesThoseStatesWithoutTheFactor)|VisualInertialInitializer\.MovingStart[A-Za-z]+)$$'
 
 # ASan+UBSan: the `unit` tests, less the smoother's synthetic accuracy scenarios for the time offset,
 # the extrinsic and the wheel speed (1.5-3 min each here, 815 test-seconds together; the same code
@@ -76,7 +76,7 @@ test-cross:
 	cmake --preset aarch64
 	cmake --build --preset aarch64 -j $(JOBS)
 	ctest --preset aarch64 -j $(JOBS) \
-	  -E '^(SlidingWindowSmoother\.(EstimatesTheCameraImuTimeOffsetOnline|TimeOffsetStaysWithinItsHardBound|Refines[A-Za-z]+)|SmootherAlloc\.(StereoSteadyState|OnlineCalibration|WheelSpeedAndNonHolonomic)[A-Za-z]*|SmootherWheelSpeed\.(FixesTheScaleOfAMonocularDrive|WorksWithoutTheNonHolonomicFactor|AWrongWheelScaleDragsTheTrajectoryScale|AHoleInTheFeedLeavesThoseStatesWithoutTheFactor)|VisualInertialInitializer\.MovingStartInitialisesAndTheSmootherTracks)$$'
+	  -E '^(SlidingWindowSmoother\.(EstimatesTheCameraImuTimeOffsetOnline|TimeOffsetStaysWithinItsHardBound|Refines[A-Za-z]+)|SmootherAlloc\.(StereoSteadyState|OnlineCalibration|WheelSpeedAndNonHolonomic)[A-Za-z]*|SmootherWheelSpeed\.(FixesTheScaleOfAMonocularDrive|WorksWithoutTheNonHolonomicFactor|AWrongWheelScaleDragsTheTrajectoryScale|AHoleInTheFeedLeavesThoseStatesWithoutTheFactor)|VisualInertialInitializer\.MovingStart[A-Za-z]+)$$'
 
 deb: build
 	cmake --build --preset release --target deb

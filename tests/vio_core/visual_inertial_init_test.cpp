@@ -6,6 +6,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdio>
 #include <random>
 #include <vector>
 
@@ -109,6 +110,50 @@ TEST(RotationAidedSfm, DropOldestKeepsTheGeometry) {
   const SfmSolution s = sfm.solve();
   ASSERT_TRUE(s.ok) << to_string(s.failure);
   EXPECT_LT(worst_relative_position_error(sfm, s, truth), 1e-7);
+}
+
+// The gyro's rotations drifting as a bias does (0.05 rad/s about an oblique axis in the camera
+// frame, 4.6 deg over the 1.6 s of 9 frames 0.2 s apart, the initializer's window), with the bias
+// Jacobian of that drift (R_k Exp(t_k db)): refine_gyro_bias() finds the drift from the images and
+// turns the cameras back onto the truth.
+TEST(RotationAidedSfm, BiasRefinementMeasuresTheGyrosDriftFromTheImages) {
+  const Eigen::Vector3d drift_rps = Eigen::Vector3d(0.6, -0.3, 0.75).normalized() * 0.05;
+  test::Scenario sc;  // 0.5 px noise
+  RotationAidedSfmConfig sc_config;
+  sc_config.refinement_iterations = 30;
+  RotationAidedSfm sfm(sc_config);
+  const Eigen::Isometry3d T_c0_w = T_w_c(sc, kStartNs).inverse();
+  std::vector<Eigen::Matrix3d> R_true;
+  constexpr int64_t kSpacingNs = 200'000'000;
+  for (int k = 0; k < 9; ++k) {
+    const int64_t t = kStartNs + k * kSpacingNs;
+    const double t_s = static_cast<double>(k * kSpacingNs) * 1e-9;
+    const Eigen::Isometry3d T_c0_ck = T_c0_w * T_w_c(sc, t);
+    R_true.push_back(T_c0_ck.linear());
+    sfm.add_frame(T_c0_ck.linear(), observations(sc.frame(t)));
+    sfm.set_given_rotation(k, T_c0_ck.linear() * so3_exp(drift_rps * t_s), t_s * Eigen::Matrix3d::Identity());
+  }
+  const auto worst_rotation_error = [&]() {
+    double worst = 0.0;
+    for (int k = 0; k < sfm.frames(); ++k) {
+      worst = std::max(worst, so3_log(R_true[static_cast<std::size_t>(k)].transpose() * sfm.rotation(k)).norm());
+    }
+    return worst;
+  };
+  const SfmSolution s = sfm.solve();
+  ASSERT_TRUE(s.ok) << to_string(s.failure);
+  const double drift_rad = worst_rotation_error();
+  const SfmBiasRefinement r = sfm.refine_gyro_bias();
+  ASSERT_TRUE(r.ok);
+  const double refined_rad = worst_rotation_error();
+  std::printf("drift %.4f rad/s found %.4f (error %.4f); worst rotation error %.3f -> %.3f deg; rms %.2f -> %.2f mrad, %d iterations\n",
+              drift_rps.norm(), (-r.bias_change).norm(), (r.bias_change + drift_rps).norm(), drift_rad * 180.0 / M_PI,
+              refined_rad * 180.0 / M_PI, r.rms_before_rad * 1e3, r.rms_rad * 1e3, r.iterations);
+  EXPECT_GT(drift_rad, 4.0 * M_PI / 180.0);
+  // Measured: 0.0478 of the 0.05 rad/s found, 0.76 deg left (the images' noise floor over this window).
+  EXPECT_LT((r.bias_change + drift_rps).norm(), 0.012);  // the change undoes the drift
+  EXPECT_LT(refined_rad, 1.2 * M_PI / 180.0);
+  EXPECT_LT(r.rms_rad, r.rms_before_rad);
 }
 
 TEST(RotationAidedSfm, PureRotationIsRefusedForParallax) {
@@ -229,11 +274,25 @@ TEST(VisualInertialAlignment, WrongSizesAreRefused) {
 // The whole moving start: initializer -> smoother on the noisy scenario (IMU noise and biases,
 // 0.5 px), frames from t = 2 s on, for several seeds. Then the smoother runs from the
 // initializer's state for the rest of the 9 s.
-void moving_start(unsigned seed) {
+struct MovingStart {
+  Eigen::Vector3d gyro_bias_rps{0.002, -0.003, 0.001};  // the scenario's default
+  bool estimate_gyro_bias = true;
+  // Results.
+  Eigen::Vector3d estimated_gyro_bias_rps = Eigen::Vector3d::Zero();
+  double significance = 0.0;
+  double tilt_error_rad = 0.0;
+  double body_velocity_error_mps = 0.0;
+  double worst_position_error_m = 0.0;
+};
+
+void moving_start(unsigned seed, MovingStart& ms) {
   test::ScenarioOptions so;
   so.seed = seed;
+  so.gyro_bias = ms.gyro_bias_rps;
   test::Scenario sc(so);
-  VisualInertialInitializer init(VisualInertialInitializerConfig{}, sc.noise(), sc.cam0());
+  VisualInertialInitializerConfig ic;
+  ic.estimate_gyro_bias = ms.estimate_gyro_bias;
+  VisualInertialInitializer init(ic, sc.noise(), sc.cam0());
   SmootherConfig smc;
   smc.time_budget_ms = 1e9;  // deterministic iterations whatever the build's speed (TSan: 10x slower)
   SlidingWindowSmoother sm(smc, sc.noise(), sc.cam0());
@@ -261,9 +320,11 @@ void moving_start(unsigned seed) {
       const VisualInertialInitialization& r = init.result();
       const WindowState truth = sc.truth(t);
       EXPECT_EQ(r.state.nav.t_ns, t);
-      EXPECT_LT(tilt_angle_between(r.state.nav.R_w_i, truth.nav.R_w_i), 1.0 * M_PI / 180.0);
-      // Velocity in the body frame (yaw-free): within 0.15 m/s of the truth's 1.2 m/s.
-      EXPECT_LT((r.state.nav.R_w_i.transpose() * r.state.nav.v_w - truth.nav.R_w_i.transpose() * truth.nav.v_w).norm(), 0.15);
+      ms.estimated_gyro_bias_rps = r.state.bias.gyro_rps;
+      ms.significance = init.last_gyro_bias_significance();
+      ms.tilt_error_rad = tilt_angle_between(r.state.nav.R_w_i, truth.nav.R_w_i);
+      ms.body_velocity_error_mps =
+          (r.state.nav.R_w_i.transpose() * r.state.nav.v_w - truth.nav.R_w_i.transpose() * truth.nav.v_w).norm();
       ASSERT_TRUE(sm.initialize(r.state, r.covariance));
       p0_true = truth.nav.p_w;
       R_w0_w = r.state.nav.R_w_i * truth.nav.R_w_i.transpose();
@@ -283,14 +344,54 @@ void moving_start(unsigned seed) {
   EXPECT_NEAR(init.result().window_s, 1.6, 1e-9);
   EXPECT_EQ(t_init - kStartNs, 1'600'000'000);
   EXPECT_EQ(allocations, 0U);
-  // 8.8 m travelled in the 7.4 s after the start.
-  EXPECT_LT(worst_position_error, 0.25);
+  ms.worst_position_error_m = worst_position_error;
 }
 
 TEST(VisualInertialInitializer, MovingStartInitialisesAndTheSmootherTracks) {
   for (unsigned seed : {1U, 4U, 7U}) {
     SCOPED_TRACE(seed);
-    moving_start(seed);
+    MovingStart ms;
+    moving_start(seed, ms);
+    // The scenario's 0.004 rad/s bias is below what the window resolves (significance 6-8, under
+    // min_gyro_bias_significance): the start keeps a zero bias.
+    EXPECT_TRUE(ms.estimated_gyro_bias_rps.isZero());
+    EXPECT_GT(ms.significance, 0.0);
+    EXPECT_LT(ms.tilt_error_rad, 1.0 * M_PI / 180.0);
+    // Velocity in the body frame (yaw-free): within 0.15 m/s of the truth's 1.2 m/s.
+    EXPECT_LT(ms.body_velocity_error_mps, 0.15);
+    // 8.8 m travelled in the 7.4 s after the start.
+    EXPECT_LT(ms.worst_position_error_m, 0.25);
+  }
+}
+
+// A gyro bias of EuRoC's size (V1_01's is about 0.08 rad/s about z): 8 deg of rotation over the
+// 1.6 s window if left in. The initializer measures it against the images, so the start is as good
+// as with the small bias above. Without the estimate (the smoother starting from a zero bias) the
+// same run ends 0.8-1.2 m off, with the tilt 3-3.7 deg and the velocity 0.55-0.7 m/s wrong (8 seeds).
+TEST(VisualInertialInitializer, MovingStartEstimatesALargeGyroBias) {
+  const Eigen::Vector3d bg(-0.02, 0.03, 0.08);
+  {
+    MovingStart ms;
+    ms.gyro_bias_rps = bg;
+    ms.estimate_gyro_bias = false;
+    moving_start(1U, ms);
+    EXPECT_GT(ms.worst_position_error_m, 0.5);
+    EXPECT_GT(ms.tilt_error_rad, 2.0 * M_PI / 180.0);
+  }
+  for (unsigned seed : {1U, 4U}) {
+    SCOPED_TRACE(seed);
+    MovingStart ms;
+    ms.gyro_bias_rps = bg;
+    moving_start(seed, ms);
+    std::printf("seed %u: significance %.1f, gyro bias error %.4f rad/s (of %.3f), tilt %.3f deg, body velocity %.3f m/s, worst position %.3f m\n",
+                seed, ms.significance, (ms.estimated_gyro_bias_rps - bg).norm(), bg.norm(), ms.tilt_error_rad * 180.0 / M_PI,
+                ms.body_velocity_error_mps, ms.worst_position_error_m);
+    // Over 8 seeds: bias 0.0011-0.0052 rad/s off, tilt 0.26-0.66 deg, velocity 0.03-0.2 m/s, worst
+    // position 0.05-0.42 m (the same as the zero start reaches with the small bias on these seeds).
+    EXPECT_LT((ms.estimated_gyro_bias_rps - bg).norm(), 0.006);
+    EXPECT_LT(ms.tilt_error_rad, 1.0 * M_PI / 180.0);
+    EXPECT_LT(ms.body_velocity_error_mps, 0.25);
+    EXPECT_LT(ms.worst_position_error_m, 0.45);
   }
 }
 

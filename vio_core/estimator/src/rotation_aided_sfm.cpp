@@ -6,6 +6,8 @@
 
 #include <Eigen/Dense>
 
+#include "vio/core/imu/so3.hpp"
+
 namespace vio::core {
 namespace {
 
@@ -52,8 +54,9 @@ const char* to_string(SfmFailure f) {
 RotationAidedSfm::RotationAidedSfm(const RotationAidedSfmConfig& config) : config_(config) {
   if (config.max_frames < 3 || config.max_features < 8 || config.min_common_features < 5 ||
       !(config.min_parallax_rad > 0.0) || !(config.inlier_threshold_rad > 0.0) || config.ransac_iterations < 1 ||
-      config.min_landmarks_per_frame < 3 || !(config.max_rms_rad > 0.0)) {
-    throw std::invalid_argument("RotationAidedSfmConfig: sizes, counts and thresholds must be positive (max_frames >= 3)");
+      config.min_landmarks_per_frame < 3 || !(config.max_rms_rad > 0.0) || config.refinement_iterations < 1) {
+    throw std::invalid_argument(
+        "RotationAidedSfmConfig: sizes, counts and thresholds must be positive (max_frames >= 3)");
   }
   const auto F = static_cast<std::size_t>(config.max_frames), N = static_cast<std::size_t>(config.max_features);
   frames_store_.resize(F);
@@ -62,12 +65,23 @@ RotationAidedSfm::RotationAidedSfm(const RotationAidedSfmConfig& config) : confi
   normals_.resize(N);
   first_rays_.resize(N);
   scratch_.resize(N);
+  const auto P = static_cast<Eigen::Index>(3 * config.max_frames);
+  H_.resize(P, P);
+  b_.resize(P);
+  dx_.resize(P);
+  dX_.resize(N);
+  X_backup_.resize(N);
+  p_backup_.resize(F);
+  W_.resize(F + 1);
+  W_index_.resize(F + 1);
 }
 
 bool RotationAidedSfm::add_frame(const Eigen::Matrix3d& R_c0_ck, std::span<const SfmObservation> observations) {
   if (frames_ >= config_.max_frames) return false;
   Frame& f = frame(frames_);
   f.R_c0_c = R_c0_ck;
+  f.R_c0_c_given = R_c0_ck;
+  f.J_bias.setZero();
   f.p_c0_c.setZero();
   const std::size_t n = std::min(observations.size(), static_cast<std::size_t>(config_.max_features));
   auto* dst = obs_.data() + static_cast<std::size_t>(frames_) * static_cast<std::size_t>(config_.max_features);
@@ -81,10 +95,11 @@ bool RotationAidedSfm::add_frame(const Eigen::Matrix3d& R_c0_ck, std::span<const
 void RotationAidedSfm::drop_oldest() {
   if (frames_ == 0) return;
   const auto N = static_cast<std::ptrdiff_t>(config_.max_features);
-  const Eigen::Matrix3d R_c1_c0 = frame(1 < frames_ ? 1 : 0).R_c0_c.transpose();
+  const Eigen::Matrix3d R_c1_c0 = frame(1 < frames_ ? 1 : 0).R_c0_c_given.transpose();
   for (int k = 1; k < frames_; ++k) {
     frame(k - 1) = frame(k);
-    frame(k - 1).R_c0_c = R_c1_c0 * frame(k).R_c0_c;
+    frame(k - 1).R_c0_c_given = R_c1_c0 * frame(k).R_c0_c_given;
+    frame(k - 1).R_c0_c = frame(k - 1).R_c0_c_given;
     std::copy_n(obs_.begin() + k * N, frame(k).count, obs_.begin() + (k - 1) * N);
   }
   --frames_;
@@ -246,6 +261,165 @@ void RotationAidedSfm::triangulate_all() {
   }
 }
 
+// e = b x d / n with d = X - p, n = |d|, b = R f (c0 orientation). A bias change db turns R into
+// R Exp(J db), on the left Exp(R J db) R, so b <- b + (R J db) x b; X <- X + dX, p <- p + dp:
+//   de/dw = (b d^T - (d . b) I) / n,  de/db = de/dw R J,  de/dX = ([b]x - e d^T / n) / n = -de/dp.
+template <class F>
+void RotationAidedSfm::for_each_residual(int l, F&& f) const {
+  const Landmark& lm = landmarks_[static_cast<std::size_t>(l)];
+  for (int k = 0; k < frames_; ++k) {
+    Eigen::Vector3d b;
+    if (!bearing_c0(k, lm.id, b)) continue;
+    const Eigen::Vector3d d = lm.X_c0 - frame(k).p_c0_c;
+    const double n = d.norm();
+    if (!(n > 0.0)) continue;
+    const Eigen::Vector3d e = b.cross(d) / n;
+    const Eigen::Matrix3d J_w = (b * d.transpose() - d.dot(b) * Eigen::Matrix3d::Identity()) / n;
+    const Eigen::Matrix3d J_b = J_w * frame(k).R_c0_c * frame(k).J_bias;
+    const Eigen::Matrix3d J_X = (hat(b) - e * d.transpose() / n) / n;
+    f(k, e, J_b, J_X);
+  }
+}
+
+namespace {
+// Huber weight and cost at threshold k (Huber 1964): quadratic inside, linear outside.
+double huber_weight(double r, double k) { return r <= k ? 1.0 : k / r; }
+double huber_cost(double r, double k) { return r <= k ? 0.5 * r * r : k * (r - 0.5 * k); }
+}  // namespace
+
+double RotationAidedSfm::ba_cost() const {
+  const double k = config_.inlier_threshold_rad;
+  double cost = 0.0;
+  for (int l = 0; l < landmark_count_; ++l) {
+    if (!landmarks_[static_cast<std::size_t>(l)].valid) continue;
+    for_each_residual(l, [&](int, const Eigen::Vector3d& e, const Eigen::Matrix3d&, const Eigen::Matrix3d&) {
+      cost += huber_cost(e.norm(), k);
+    });
+  }
+  return cost;
+}
+
+// Unknowns: db at 0, the centre of frame k >= 1 at 3k (frame 0 is the gauge). Each landmark's 3x3
+// block is eliminated at once: H -= W H_ll^-1 W^T, b -= W H_ll^-1 b_l, with W = J^T J_X over its
+// frames (the db block summed over them).
+void RotationAidedSfm::ba_build(double lambda) {
+  const int P = 3 * frames_;
+  auto H = H_.topLeftCorner(P, P);
+  auto bv = b_.head(P);
+  H.setZero();
+  bv.setZero();
+  const double kh = config_.inlier_threshold_rad;
+  for (int l = 0; l < landmark_count_; ++l) {
+    if (!landmarks_[static_cast<std::size_t>(l)].valid) continue;
+    Eigen::Matrix3d H_ll = Eigen::Matrix3d::Zero();
+    Eigen::Vector3d b_l = Eigen::Vector3d::Zero();
+    W_[0].setZero();
+    W_index_[0] = 0;
+    int blocks = 1;
+    for_each_residual(l, [&](int k, const Eigen::Vector3d& e, const Eigen::Matrix3d& J_b, const Eigen::Matrix3d& J_X) {
+      const double w = huber_weight(e.norm(), kh);
+      H_ll.noalias() += w * J_X.transpose() * J_X;
+      b_l.noalias() += w * J_X.transpose() * e;
+      H.block<3, 3>(0, 0).noalias() += w * J_b.transpose() * J_b;
+      bv.segment<3>(0).noalias() += w * J_b.transpose() * e;
+      W_[0].noalias() += w * J_b.transpose() * J_X;
+      if (k == 0) return;  // the gauge: no centre unknown (and J_b = 0)
+      const int i = 3 * k;
+      H.block<3, 3>(i, i).noalias() += w * J_X.transpose() * J_X;  // J_p = -J_X
+      H.block<3, 3>(i, 0).noalias() -= w * J_X.transpose() * J_b;
+      H.block<3, 3>(0, i).noalias() -= w * J_b.transpose() * J_X;
+      bv.segment<3>(i).noalias() -= w * J_X.transpose() * e;
+      W_[static_cast<std::size_t>(blocks)].noalias() = -w * J_X.transpose() * J_X;
+      W_index_[static_cast<std::size_t>(blocks)] = i;
+      ++blocks;
+    });
+    const Eigen::Matrix3d H_ll_inv = (H_ll * (1.0 + lambda) + 1e-12 * Eigen::Matrix3d::Identity()).inverse();
+    for (int a = 0; a < blocks; ++a) {
+      const Eigen::Matrix3d WHi = W_[static_cast<std::size_t>(a)] * H_ll_inv;
+      const int ia = W_index_[static_cast<std::size_t>(a)];
+      bv.segment<3>(ia).noalias() -= WHi * b_l;
+      for (int c = 0; c < blocks; ++c) {
+        H.block<3, 3>(ia, W_index_[static_cast<std::size_t>(c)]).noalias() -= WHi * W_[static_cast<std::size_t>(c)].transpose();
+      }
+    }
+  }
+}
+
+// dX_l = -(H_ll (1 + lambda))^-1 (b_l + W^T dx), at the same linearisation as ba_build.
+void RotationAidedSfm::ba_landmark_steps(double lambda) {
+  const double kh = config_.inlier_threshold_rad;
+  for (int l = 0; l < landmark_count_; ++l) {
+    if (!landmarks_[static_cast<std::size_t>(l)].valid) continue;
+    Eigen::Matrix3d H_ll = Eigen::Matrix3d::Zero();
+    Eigen::Vector3d rhs = Eigen::Vector3d::Zero();
+    for_each_residual(l, [&](int k, const Eigen::Vector3d& e, const Eigen::Matrix3d& J_b, const Eigen::Matrix3d& J_X) {
+      const double w = huber_weight(e.norm(), kh);
+      H_ll.noalias() += w * J_X.transpose() * J_X;
+      Eigen::Vector3d de = J_b * dx_.segment<3>(0);
+      if (k > 0) de.noalias() -= J_X * dx_.segment<3>(3 * k);
+      rhs.noalias() += w * J_X.transpose() * (e + de);
+    });
+    dX_[static_cast<std::size_t>(l)] = -(H_ll * (1.0 + lambda) + 1e-12 * Eigen::Matrix3d::Identity()).inverse() * rhs;
+  }
+}
+
+void RotationAidedSfm::set_rotations_from_bias(const Eigen::Vector3d& db) {
+  for (int k = 0; k < frames_; ++k) {
+    frame(k).R_c0_c = so3_normalized(frame(k).R_c0_c_given * so3_exp(frame(k).J_bias * db));
+  }
+}
+
+bool RotationAidedSfm::bundle_adjust(int iterations, SfmBiasRefinement& r) {
+  const int P = 3 * frames_;
+  double cost = ba_cost();
+  double lambda = 1e-4;
+  bool stepped = false;
+  for (int it = 0; it < iterations; ++it) {
+    ++r.iterations;
+    ba_build(lambda);
+    // Marquardt's scaling on the reduced system; the scale gauge is left free (damped) and restored
+    // by the caller.
+    auto H = H_.topLeftCorner(P, P);
+    for (int i = 0; i < P; ++i) H(i, i) += lambda * H(i, i) + 1e-12;
+    Eigen::Ref<Eigen::MatrixXd> A = H;
+    Eigen::LLT<Eigen::Ref<Eigen::MatrixXd>> llt(A);
+    if (llt.info() != Eigen::Success) {
+      lambda *= 10.0;
+      continue;
+    }
+    auto dx = dx_.head(P);
+    dx = -b_.head(P);
+    llt.solveInPlace(dx);
+    if (!dx.allFinite()) break;
+    ba_landmark_steps(lambda);
+    const Eigen::Vector3d db_backup = r.bias_change;
+    for (int k = 0; k < frames_; ++k) p_backup_[static_cast<std::size_t>(k)] = frame(k).p_c0_c;
+    for (int l = 0; l < landmark_count_; ++l) {
+      Landmark& lm = landmarks_[static_cast<std::size_t>(l)];
+      X_backup_[static_cast<std::size_t>(l)] = lm.X_c0;
+      if (lm.valid) lm.X_c0 += dX_[static_cast<std::size_t>(l)];
+    }
+    for (int k = 1; k < frames_; ++k) frame(k).p_c0_c += dx.segment<3>(3 * k);
+    r.bias_change += dx.segment<3>(0);
+    set_rotations_from_bias(r.bias_change);
+    const double new_cost = ba_cost();
+    if (std::isfinite(new_cost) && new_cost < cost) {
+      const bool converged = cost - new_cost < 1e-6 * cost;
+      cost = new_cost;
+      lambda = std::max(lambda / 3.0, 1e-8);
+      stepped = true;
+      if (converged) break;
+    } else {
+      for (int k = 0; k < frames_; ++k) frame(k).p_c0_c = p_backup_[static_cast<std::size_t>(k)];
+      for (int l = 0; l < landmark_count_; ++l) landmarks_[static_cast<std::size_t>(l)].X_c0 = X_backup_[static_cast<std::size_t>(l)];
+      r.bias_change = db_backup;
+      set_rotations_from_bias(r.bias_change);
+      lambda *= 10.0;
+    }
+  }
+  return stepped;
+}
+
 double RotationAidedSfm::rms_rad() const {
   double sum = 0.0;
   int n = 0;
@@ -266,6 +440,7 @@ double RotationAidedSfm::rms_rad() const {
 SfmSolution RotationAidedSfm::solve() {
   SfmSolution s;
   if (frames_ < 3) return s;
+  for (int k = 0; k < frames_; ++k) frame(k).R_c0_c = frame(k).R_c0_c_given;
   // Reference frame L: the latest with enough features in common with the first (the longest
   // baseline that still shares the scene).
   int L = -1;
@@ -277,6 +452,7 @@ SfmSolution RotationAidedSfm::solve() {
     }
   }
   s.reference_frame = L;
+  reference_ = -1;
   if (L < 0) {
     s.failure = SfmFailure::kTooFewCommonFeatures;
     return s;
@@ -323,7 +499,44 @@ SfmSolution RotationAidedSfm::solve() {
   }
   s.ok = true;
   s.failure = SfmFailure::kNone;
+  reference_ = L;
   return s;
+}
+
+SfmBiasRefinement RotationAidedSfm::refine_gyro_bias() {
+  SfmBiasRefinement r;
+  const int L = reference_;
+  if (frames_ < 3 || L < 1 || L >= frames_) return r;
+  r.rms_before_rad = rms_rad();
+  if (!bundle_adjust(config_.refinement_iterations, r)) {
+    r.bias_change.setZero();
+    set_rotations_from_bias(r.bias_change);
+    return r;
+  }
+  triangulate_all();
+  const double scale = frame(L).p_c0_c.norm();
+  if (!(scale > 0.0)) return r;
+  for (int k = 0; k < frames_; ++k) frame(k).p_c0_c /= scale;
+  for (int l = 0; l < landmark_count_; ++l) landmarks_[static_cast<std::size_t>(l)].X_c0 /= scale;
+  r.rms_rad = rms_rad();
+  // The covariance, at the final linearisation, undamped.
+  ba_build(0.0);
+  const int P = 3 * frames_;
+  auto H = H_.topLeftCorner(P, P);
+  for (int i = 0; i < P; ++i) H(i, i) += 1e-12;
+  Eigen::Ref<Eigen::MatrixXd> A = H;
+  Eigen::LLT<Eigen::Ref<Eigen::MatrixXd>> llt(A);
+  if (llt.info() != Eigen::Success) return r;
+  for (int c = 0; c < 3; ++c) {
+    auto col = dx_.head(P);
+    col.setZero();
+    col(c) = 1.0;
+    llt.solveInPlace(col);
+    r.bias_covariance.col(c) = col.head<3>();
+  }
+  r.bias_covariance *= 0.5 * r.rms_rad * r.rms_rad;
+  r.ok = r.bias_covariance.allFinite();
+  return r;
 }
 
 }  // namespace vio::core

@@ -1,10 +1,12 @@
 #include "vio/core/estimator/visual_inertial_initializer.hpp"
 
 #include <algorithm>
+#include <cmath>
 #include <stdexcept>
 #include <string>
 
 #include "vio/core/estimator/start_covariance.hpp"
+#include "vio/core/imu/so3.hpp"
 #include "vio/core/imu/tilt.hpp"
 
 namespace vio::core {
@@ -48,7 +50,10 @@ void VisualInertialInitializer::drop_oldest() {
   for (int k = 1; k < n; ++k) {
     t_ns_[k - 1] = t_ns_[k];
     R_b0_b_[k - 1] = R_b1_b0 * R_b0_b_[k];
-    if (k + 1 < n) intervals_[k - 1] = intervals_[k];
+    if (k + 1 < n) {
+      intervals_[k - 1] = intervals_[k];
+      gyro_intervals_[k - 1] = gyro_intervals_[k];
+    }
   }
 }
 
@@ -56,6 +61,7 @@ ViInitStatus VisualInertialInitializer::add_frame(const TrackedFrame& frame, int
   const int n = sfm_.frames();
   Eigen::Matrix3d R_b0_b = Eigen::Matrix3d::Identity();
   AlignmentInterval interval;
+  GyroInterval gyro;
   if (n > 0) {
     if (t_imu_ns <= t_ns_[n - 1]) return ViInitStatus::kRejected;
     if (static_cast<double>(t_imu_ns - t_ns_[n - 1]) * 1e-9 < config_.min_frame_spacing_s) return ViInitStatus::kSkipped;
@@ -64,6 +70,10 @@ ViInitStatus VisualInertialInitializer::add_frame(const TrackedFrame& frame, int
     interval.dt_s = preintegrator_.dt_s();
     interval.alpha = preintegrator_.delta_p();
     interval.beta = preintegrator_.delta_v();
+    gyro.dR = preintegrator_.delta_R();
+    gyro.dR_dbg = preintegrator_.dR_dbg();
+    gyro.dv_dbg = preintegrator_.dv_dbg();
+    gyro.dp_dbg = preintegrator_.dp_dbg();
     R_b0_b = R_b0_b_[n - 1] * preintegrator_.delta_R();
   }
   if (n == sfm_.max_frames()) {
@@ -81,27 +91,78 @@ ViInitStatus VisualInertialInitializer::add_frame(const TrackedFrame& frame, int
   sfm_.add_frame(R_i_c_.transpose() * R_b0_b * R_i_c_, std::span<const SfmObservation>(scratch_.data(), m));
   t_ns_[k] = t_imu_ns;
   R_b0_b_[k] = R_b0_b;
-  if (k > 0) intervals_[k - 1] = interval;
+  if (k > 0) {
+    intervals_[k - 1] = interval;
+    gyro_intervals_[k - 1] = gyro;
+  }
   const double window_s = static_cast<double>(t_imu_ns - t_ns_[0]) * 1e-9;
   if (sfm_.frames() < config_.min_frames || window_s < config_.min_window_s) return ViInitStatus::kCollecting;
   return attempt() ? ViInitStatus::kInitialized : ViInitStatus::kCollecting;
 }
 
+// R_b0_bk+1 = R_b0_bk dR_k Exp(J_k bg), and its first-order change with a further db (right
+// perturbation): J_0,k+1 = dR'_k^T J_0k + J_k with dR'_k = dR_k Exp(J_k bg); in the camera frame
+// R_c0_ck Exp(R_c_i J_0k db).
+void VisualInertialInitializer::set_gyro_rotations(int K, const Eigen::Vector3d& bg) {
+  Eigen::Matrix3d R_b0_bk = Eigen::Matrix3d::Identity();
+  Eigen::Matrix3d J_0k = Eigen::Matrix3d::Zero();
+  const Eigen::Matrix3d R_c_i = R_i_c_.transpose();
+  sfm_.set_given_rotation(0, Eigen::Matrix3d::Identity(), Eigen::Matrix3d::Zero());
+  for (int k = 1; k < K; ++k) {
+    const GyroInterval& g = gyro_intervals_[k - 1];
+    const Eigen::Matrix3d dR = g.dR * so3_exp(g.dR_dbg * bg);
+    R_b0_bk = so3_normalized(R_b0_bk * dR);
+    J_0k = dR.transpose() * J_0k + g.dR_dbg;
+    sfm_.set_given_rotation(k, R_c_i * R_b0_bk * R_i_c_, R_c_i * J_0k);
+  }
+}
+
 bool VisualInertialInitializer::attempt() {
   ++attempts_;
   const int K = sfm_.frames();
-  last_sfm_ = sfm_.solve();
-  if (!last_sfm_.ok) {
-    last_alignment_ = VisualInertialAlignmentResult{};
-    return false;
+  const bool with_bias = config_.estimate_gyro_bias;
+  last_gyro_bias_rps_.setZero();
+  last_alignment_ = VisualInertialAlignmentResult{};
+  last_gyro_bias_significance_ = 0.0;
+  Eigen::Vector3d bg = Eigen::Vector3d::Zero();
+  Eigen::Matrix3d bg_covariance = Eigen::Matrix3d::Zero();
+  // Every attempt starts from the gyro's own rotations; each pass measures the bias change against
+  // the images about the last estimate (the first-order model is better near the truth).
+  for (int pass = 0; pass < (with_bias ? config_.bias_passes : 0); ++pass) {
+    set_gyro_rotations(K, bg);
+    if (!sfm_.solve().ok) break;  // the bias so far stays
+    const SfmBiasRefinement r = sfm_.refine_gyro_bias();
+    if (!r.ok) break;
+    bg += r.bias_change;
+    bg_covariance = r.bias_covariance;
+    if (!(bg.norm() <= config_.max_gyro_bias_rps)) {
+      last_gyro_bias_rps_ = bg;
+      return false;
+    }
+    if (r.bias_change.norm() < 1e-3) break;  // 0.06 deg/s: below what one window resolves
   }
+  last_gyro_bias_rps_ = bg;
+  const Eigen::LDLT<Eigen::Matrix3d> cov(bg_covariance);
+  if (!bg.isZero() && cov.info() == Eigen::Success && cov.vectorD().minCoeff() > 0.0) {
+    last_gyro_bias_significance_ = std::sqrt(bg.dot(cov.solve(bg)));
+  }
+  if (!(last_gyro_bias_significance_ > config_.min_gyro_bias_significance)) bg.setZero();
+  // The solution the alignment uses: the linear SfM on the gyro's rotations corrected to bg.
+  set_gyro_rotations(K, bg);
+  last_sfm_ = sfm_.solve();
+  if (!last_sfm_.ok) return false;
   const Eigen::Matrix3d R_c_i = R_i_c_.transpose();
+  for (int k = 0; k + 1 < K; ++k) {
+    corrected_[k] = intervals_[k];
+    corrected_[k].alpha += gyro_intervals_[k].dp_dbg * bg;
+    corrected_[k].beta += gyro_intervals_[k].dv_dbg * bg;
+  }
   for (int k = 0; k < K; ++k) {
-    aligned_[k].R_c0_b = R_c_i * R_b0_b_[k];
+    aligned_[k].R_c0_b = sfm_.rotation(k) * R_c_i;  // the gyro's, corrected to bg
     aligned_[k].p_c0_c = sfm_.position(k);
   }
   last_alignment_ = align_visual_inertial(std::span<const AlignmentFrame>(aligned_, static_cast<std::size_t>(K)),
-                                          std::span<const AlignmentInterval>(intervals_, static_cast<std::size_t>(K - 1)),
+                                          std::span<const AlignmentInterval>(corrected_, static_cast<std::size_t>(K - 1)),
                                           p_i_c_, config_.alignment);
   if (!last_alignment_.ok) return false;
   const int N = K - 1;
@@ -115,6 +176,7 @@ bool VisualInertialInitializer::attempt() {
   r.state.nav.R_w_i = R_w_bN;
   r.state.nav.v_w = R_w_c0 * last_alignment_.v_c0[N];
   r.state.nav.p_w.setZero();
+  r.state.bias.gyro_rps = bg;
   r.scale = last_alignment_.scale;
   r.frames = K;
   r.window_s = static_cast<double>(t_ns_[N] - t_ns_[0]) * 1e-9;

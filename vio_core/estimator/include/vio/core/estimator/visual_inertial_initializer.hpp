@@ -1,12 +1,22 @@
 #pragma once
 // Dynamic visual-inertial initialisation (the moving start): collect the first frames with their
 // IMU intervals, solve up-to-scale structure from motion with the gyro's rotations
-// (RotationAidedSfm), then metric scale, gravity and velocities by linear alignment
-// (align_visual_inertial); the result is the smoother's first state at the newest frame, with
-// position 0 and yaw 0 (the gauge, as the static start), tilt and velocity from the alignment.
+// (RotationAidedSfm), estimate the gyro bias against the images (below), then metric scale, gravity
+// and velocities by linear alignment (align_visual_inertial); the result is the smoother's first
+// state at the newest frame, with position 0 and yaw 0 (the gauge, as the static start), tilt and
+// velocity from the alignment, and the gyro bias.
 //
 // The window slides: when it is full, or when an attempt fails with the window at its longest, the
 // oldest frame is dropped. Storage is sized in the constructor; add_frame() allocates nothing.
+//
+// Gyro bias (VINS-Mono, Qin et al. T-RO 2018, section V-B1, measured as the images see it): the
+// SfM's rotations are the gyro's, preintegrated about a zero bias, and they change with the bias to
+// first order through the preintegration's Jacobian (Forster et al. eq. 44); RotationAidedSfm's
+// refine_gyro_bias() solves for the bias change that best fits the images. A large bias (EuRoC's
+// are up to 0.08 rad/s, 8 deg over the window) spoils the SfM that starts from the gyro's
+// rotations, so the SfM is solved again from the rotations integrated with the estimate and the
+// change estimated about it (bias_passes times at most). The intervals' velocity and position
+// deltas are corrected with the final bias before the alignment, which uses the corrected rotations.
 #include <cstdint>
 #include <vector>
 
@@ -36,6 +46,22 @@ struct VisualInertialInitializerConfig {
   double velocity_sigma_mps = 0.2;
   double gyro_bias_sigma_rps = 0.02;
   double accel_bias_sigma_mps2 = 0.2;
+  // Estimate the gyro bias against the images; false: start from a zero bias with the gyro's
+  // rotations. An estimate above max_gyro_bias_rps
+  // (no MEMS gyro is that far off) fails the attempt as a wrong solution.
+  bool estimate_gyro_bias = true;
+  double max_gyro_bias_rps = 0.2;
+  int bias_passes = 3;
+  // The estimate is kept only when it is significant: its Mahalanobis length under the bundle
+  // adjustment's covariance above this; otherwise the start keeps a zero bias and the smoother
+  // estimates it. That covariance is overconfident about fivefold (it knows the pixel noise, not the
+  // trade of rotation against translation): on the synthetic moving start (tests/vio_core/
+  // visual_inertial_init_test.cpp, 8 seeds) the estimate was 0.0013-0.005 rad/s off whatever the true
+  // bias, where the covariance said 0.0006. Measured there, worst position error over the next 7.4 s
+  // (mean of 8 seeds), zero start vs estimate: true bias 0.004 rad/s 0.084 vs 0.156 m (significance
+  // 5-8), 0.011 rad/s 0.138 vs 0.156 m (17-23), 0.075 rad/s 0.95 vs 0.156 m (110-148). Hence 15:
+  // about 3 (chi-square, 3 dof, 99 %) of the honest sigma.
+  double min_gyro_bias_significance = 15.0;
 };
 
 enum class ViInitStatus {
@@ -69,11 +95,25 @@ class VisualInertialInitializer {
   const VisualInertialInitialization& result() const { return result_; }
   const SfmSolution& last_sfm() const { return last_sfm_; }
   const VisualInertialAlignmentResult& last_alignment() const { return last_alignment_; }
+  // The last attempt's gyro bias estimate (zero when not estimated) and its Mahalanobis length
+  // (the test against min_gyro_bias_significance; the estimate is used only above it).
+  const Eigen::Vector3d& last_gyro_bias_rps() const { return last_gyro_bias_rps_; }
+  double last_gyro_bias_significance() const { return last_gyro_bias_significance_; }
   int frames() const { return sfm_.frames(); }
 
  private:
+  // The gyro's part of interval k -> k+1, preintegrated about a zero bias.
+  struct GyroInterval {
+    Eigen::Matrix3d dR = Eigen::Matrix3d::Identity();
+    Eigen::Matrix3d dR_dbg = Eigen::Matrix3d::Zero();
+    Eigen::Matrix3d dv_dbg = Eigen::Matrix3d::Zero();
+    Eigen::Matrix3d dp_dbg = Eigen::Matrix3d::Zero();
+  };
   bool attempt();
   void drop_oldest();
+  // The SfM's given rotations (and their bias Jacobians) integrated again from the zero-bias
+  // intervals corrected to bg.
+  void set_gyro_rotations(int K, const Eigen::Vector3d& bg);
 
   VisualInertialInitializerConfig config_;
   Eigen::Matrix3d R_i_c_;
@@ -85,6 +125,10 @@ class VisualInertialInitializer {
   int64_t t_ns_[kAlignmentMaxFrames] = {};
   Eigen::Matrix3d R_b0_b_[kAlignmentMaxFrames];   // body rotation of frame k w.r.t. the first frame's
   AlignmentInterval intervals_[kAlignmentMaxFrames];  // k -> k+1
+  GyroInterval gyro_intervals_[kAlignmentMaxFrames];  // k -> k+1
+  AlignmentInterval corrected_[kAlignmentMaxFrames];  // intervals_ with the estimated gyro bias
+  Eigen::Vector3d last_gyro_bias_rps_ = Eigen::Vector3d::Zero();
+  double last_gyro_bias_significance_ = 0.0;
   AlignmentFrame aligned_[kAlignmentMaxFrames];
   SfmSolution last_sfm_;
   VisualInertialAlignmentResult last_alignment_;
