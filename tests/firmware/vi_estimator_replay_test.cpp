@@ -154,7 +154,7 @@ TEST(VisualInertialEstimatorReplay, StereoCorridor) {
 }
 
 // No still window: EuRoC V1_02's real flight from 20 s on (the MAV is airborne), rendered by vio-sim.
-fs::path simulate_v102_from_20s(const char* name) {
+fs::path simulate_v102_from_20s(const char* name, const Eigen::Vector3d& gyro_bias_rps = Eigen::Vector3d::Zero()) {
   const fs::path source = fs::path(VIO_SHARED_DATA_DIR) / "groundtruth" / "euroc" / "V1_02_medium.txt";
   if (!fs::exists(source)) return {};
   const fs::path cut = fs::path(::testing::TempDir()) / "vio_fw_v102_from_20s.txt";
@@ -174,6 +174,7 @@ fs::path simulate_v102_from_20s(const char* name) {
   c.trajectory = cut;
   c.duration_s = 15.0;
   c.seed = 2;
+  c.initial_gyro_bias_rps = gyro_bias_rps;
   return simulate(name, c);
 }
 
@@ -201,6 +202,40 @@ TEST(VisualInertialEstimatorReplay, StartsWhileMovingFromTheFirstFrames) {
   EXPECT_LT(v.ate_rmse_m, 0.1);
   EXPECT_GT(status_share(v.publisher, EstimatorStatus::tracking), 0.5);
   EXPECT_EQ(k.resets, 0U);
+  fs::remove_all(dir);
+}
+
+// The same moving start with the gyro bias of the real V1_02 recording's IMU (its ground truth's
+// b_w, about 0.08 rad/s): 7 deg over the initialisation window if the start assumed a zero bias.
+// The initializer measures it against the images; the same replay with a zero-bias start is the
+// baseline (measured, 3 runs: ATE 0.078-0.085 m with a zero start, 0.027-0.028 m estimated; 0.015-0.017 m
+// on the same recording without the bias, the test above).
+TEST(VisualInertialEstimatorReplay, StartsWhileMovingWithEurocsGyroBias) {
+  const Eigen::Vector3d bg(-0.0023, 0.0249, 0.0817);
+  const fs::path dir = simulate_v102_from_20s("vio_fw_vi_dynamic_start_bias", bg);
+  if (dir.empty()) GTEST_SKIP() << "V1_02_medium.txt is not here (the project's reference data)";
+  const core::ImuNoise noise = noise_of(dir);
+  double ate_m[2] = {0.0, 0.0};
+  for (const bool estimate : {false, true}) {
+    SCOPED_TRACE(estimate);
+    VisualInertialEstimatorConfig vc = replay_test_config();
+    vc.dynamic_init_config.estimate_gyro_bias = estimate;
+    rt::LatestValue<StateSnapshot> state;
+    VisualInertialEstimator vi(vc, noise, cam0_of(dir), state);
+    const ReplayResult v = replay(dir, vi, state, noise);
+    print(estimate ? "dynamic start, gyro bias estimated" : "dynamic start, zero gyro bias", v);
+    const VisualInertialEstimatorCounters k = vi.counters();
+    std::printf("init after %.2f s, dynamic starts %llu, resets %llu\n", vi.init_time_s(),
+                static_cast<unsigned long long>(k.dynamic_starts), static_cast<unsigned long long>(k.resets));
+    ate_m[estimate ? 1 : 0] = v.ate_rmse_m;
+    if (!estimate) continue;
+    EXPECT_EQ(k.dynamic_starts, 1U);
+    EXPECT_LT(vi.init_time_s(), 2.0);
+    EXPECT_LT(v.ate_rmse_m, 0.1);
+    EXPECT_GT(status_share(v.publisher, EstimatorStatus::tracking), 0.5);
+    EXPECT_EQ(k.resets, 0U);
+  }
+  EXPECT_LT(ate_m[1], ate_m[0]);
   fs::remove_all(dir);
 }
 
