@@ -10,6 +10,8 @@ option(VIO_BUILD_TESTS "Build the test suite" ON)
 option(VIO_BUILD_BENCHMARKS "Build the Google Benchmark programs" ON)
 set(VIO_TEST_LABELS "" CACHE STRING
   "Build and register only the test programs of these CTest labels (e.g. 'unit'); empty: all")
+set(VIO_TEST_MODULES "" CACHE STRING
+  "Build only the tests of these layers (rt hal drivers vio_core firmware tools); empty: all")
 
 set(CMAKE_CXX_STANDARD 20)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)

@@ -33,15 +33,14 @@ test-hil: build
 	@toolchain/install-deps.sh --hil
 	ctest --test-dir build/release -L hil
 
-# TSan: the `unit` tests, less the smoother's synthetic scenarios (wheel speed included) and the moving start that runs the
-# smoother for 9 s (single-threaded numerics, minutes under TSan; the ASan+UBSan run covers the mono and stereo
-# scenarios, the moving start and the allocation runs).
+# TSan: the `unit` tests of the layers with threads (rt, hal, drivers, firmware; the preset's
+# VIO_TEST_MODULES): vio_core and tools start none, and ThreadSanitizer reports only races between
+# threads, so their single-threaded numerics run under ASan+UBSan instead.
 test-tsan: deps
 	@echo "== make $@: start $$(date -u +%T)"
 	cmake --preset tsan
 	cmake --build --preset tsan -j $(JOBS)
-	ctest --preset tsan -j $(JOBS) -L unit \
-	  -E '^(SlidingWindowSmoother\.([A-Za-z]+StaysOnTheTrajectory|EstimatesTheCameraImuTimeOffsetOnline|TimeOffsetStaysWithinItsHardBound|Refines[A-Za-z]+)|SmootherAlloc\.[A-Za-z]+Allocates?Nothing|SmootherWheelSpeed\.(FixesTheScaleOfAMonocularDrive|WorksWithoutTheNonHolonomicFactor|AWrongWheelScaleDragsTheTrajectoryScale|AHoleInTheFeedLeavesThoseStatesWithoutTheFactor)|VisualInertialInitializer\.MovingStart[A-Za-z]+)$$'
+	ctest --preset tsan -j $(JOBS) -L unit
 
 # ASan+UBSan: the `unit` tests, less the smoother's synthetic accuracy scenarios for the time offset,
 # the extrinsic and the wheel speed (1.5-3 min each here, 815 test-seconds together; the same code
