@@ -114,24 +114,25 @@ TEST(RotationAidedSfm, DropOldestKeepsTheGeometry) {
 
 // The gyro's rotations drifting as a bias does (0.05 rad/s about an oblique axis in the camera
 // frame, 4.6 deg over the 1.6 s of 9 frames 0.2 s apart, the initializer's window), with the bias
-// Jacobian of that drift (R_k Exp(t_k db)): refine_gyro_bias() finds the drift from the images and
-// turns the cameras back onto the truth.
+// Jacobian of that drift (R_k Exp(t_k db)). As the initializer does, the rotations are integrated
+// again about each estimate and the change measured about them (3 passes): refine_gyro_bias() finds
+// the drift from the images and turns the cameras back onto the truth. One pass from the full drift
+// is not enough: it lands 0.008 rad/s off here and 0.035 rad/s off on aarch64's arithmetic (the same
+// data), the images resolving the bias well only near it.
 TEST(RotationAidedSfm, BiasRefinementMeasuresTheGyrosDriftFromTheImages) {
   const Eigen::Vector3d drift_rps = Eigen::Vector3d(0.6, -0.3, 0.75).normalized() * 0.05;
   test::Scenario sc;  // 0.5 px noise
-  RotationAidedSfmConfig sc_config;
-  sc_config.refinement_iterations = 30;
-  RotationAidedSfm sfm(sc_config);
+  RotationAidedSfm sfm(RotationAidedSfmConfig{});
   const Eigen::Isometry3d T_c0_w = T_w_c(sc, kStartNs).inverse();
   std::vector<Eigen::Matrix3d> R_true;
+  std::vector<double> t_s;
   constexpr int64_t kSpacingNs = 200'000'000;
   for (int k = 0; k < 9; ++k) {
     const int64_t t = kStartNs + k * kSpacingNs;
-    const double t_s = static_cast<double>(k * kSpacingNs) * 1e-9;
     const Eigen::Isometry3d T_c0_ck = T_c0_w * T_w_c(sc, t);
     R_true.push_back(T_c0_ck.linear());
+    t_s.push_back(static_cast<double>(k * kSpacingNs) * 1e-9);
     sfm.add_frame(T_c0_ck.linear(), observations(sc.frame(t)));
-    sfm.set_given_rotation(k, T_c0_ck.linear() * so3_exp(drift_rps * t_s), t_s * Eigen::Matrix3d::Identity());
   }
   const auto worst_rotation_error = [&]() {
     double worst = 0.0;
@@ -140,20 +141,26 @@ TEST(RotationAidedSfm, BiasRefinementMeasuresTheGyrosDriftFromTheImages) {
     }
     return worst;
   };
-  const SfmSolution s = sfm.solve();
-  ASSERT_TRUE(s.ok) << to_string(s.failure);
-  const double drift_rad = worst_rotation_error();
-  const SfmBiasRefinement r = sfm.refine_gyro_bias();
-  ASSERT_TRUE(r.ok);
-  const double refined_rad = worst_rotation_error();
-  std::printf("drift %.4f rad/s found %.4f (error %.4f); worst rotation error %.3f -> %.3f deg; rms %.2f -> %.2f mrad, %d iterations\n",
-              drift_rps.norm(), (-r.bias_change).norm(), (r.bias_change + drift_rps).norm(), drift_rad * 180.0 / M_PI,
-              refined_rad * 180.0 / M_PI, r.rms_before_rad * 1e3, r.rms_rad * 1e3, r.iterations);
+  Eigen::Vector3d estimate = Eigen::Vector3d::Zero();  // of the drift's correction, -drift_rps
+  double drift_rad = 0.0;
+  for (int pass = 0; pass < 3; ++pass) {
+    for (int k = 0; k < 9; ++k) {
+      const auto i = static_cast<std::size_t>(k);
+      sfm.set_given_rotation(k, R_true[i] * so3_exp(drift_rps * t_s[i]) * so3_exp(estimate * t_s[i]), t_s[i] * Eigen::Matrix3d::Identity());
+    }
+    const SfmSolution s = sfm.solve();
+    ASSERT_TRUE(s.ok) << to_string(s.failure);
+    if (pass == 0) drift_rad = worst_rotation_error();
+    const SfmBiasRefinement r = sfm.refine_gyro_bias();
+    ASSERT_TRUE(r.ok);
+    estimate += r.bias_change;
+    std::printf("pass %d: drift left %.4f rad/s, worst rotation error %.3f deg, rms %.2f -> %.2f mrad, %d iterations\n", pass,
+                (estimate + drift_rps).norm(), worst_rotation_error() * 180.0 / M_PI, r.rms_before_rad * 1e3, r.rms_rad * 1e3, r.iterations);
+    EXPECT_LT(r.rms_rad, r.rms_before_rad + 1e-6);
+  }
   EXPECT_GT(drift_rad, 4.0 * M_PI / 180.0);
-  // Measured: 0.0478 of the 0.05 rad/s found, 0.76 deg left (the images' noise floor over this window).
-  EXPECT_LT((r.bias_change + drift_rps).norm(), 0.012);  // the change undoes the drift
-  EXPECT_LT(refined_rad, 1.2 * M_PI / 180.0);
-  EXPECT_LT(r.rms_rad, r.rms_before_rad);
+  EXPECT_LT((estimate + drift_rps).norm(), 0.01);  // the correction undoes the drift
+  EXPECT_LT(worst_rotation_error(), 1.0 * M_PI / 180.0);
 }
 
 TEST(RotationAidedSfm, PureRotationIsRefusedForParallax) {
