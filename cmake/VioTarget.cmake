@@ -69,6 +69,11 @@ function(vio_add_test name)
   add_executable(${name} ${A_SOURCES})
   vio_target_defaults(${name})
   target_link_libraries(${name} PRIVATE ${A_LIBS} GTest::gtest GTest::gtest_main)
+  # VIO_TEST_COMPILE_OPTIONS: the sanitizer and cross presets compile the test programs' own code at
+  # -O1 (without debug info under the sanitizers). The libraries under test keep the preset's flags
+  # (-O2 -g1: where a report points, with lines), and the test sources, more than half of an
+  # ASan+UBSan build's compile time, compile about 40 % faster.
+  target_compile_options(${name} PRIVATE ${VIO_TEST_COMPILE_OPTIONS})
   if(VIO_TEST_LABELS AND NOT A_LABELS IN_LIST VIO_TEST_LABELS)
     set_target_properties(${name} PROPERTIES EXCLUDE_FROM_ALL TRUE)
     return()
