@@ -33,7 +33,6 @@ VisualInertialInitializer::VisualInertialInitializer(const VisualInertialInitial
     throw std::invalid_argument("visual-inertial initialisation: min_window_s and min_frame_spacing_s must be >= 0 and the sigmas > 0");
   }
   config_.alignment.gravity_mps2 = g_norm_;
-  for (auto& R : R_b0_b_) R.setIdentity();
 }
 
 void VisualInertialInitializer::reset() {
@@ -46,10 +45,8 @@ void VisualInertialInitializer::drop_oldest() {
   const int n = sfm_.frames();
   if (n == 0) return;
   sfm_.drop_oldest();
-  const Eigen::Matrix3d R_b1_b0 = n > 1 ? Eigen::Matrix3d(R_b0_b_[1].transpose()) : Eigen::Matrix3d::Identity();
   for (int k = 1; k < n; ++k) {
     t_ns_[k - 1] = t_ns_[k];
-    R_b0_b_[k - 1] = R_b1_b0 * R_b0_b_[k];
     if (k + 1 < n) {
       intervals_[k - 1] = intervals_[k];
       gyro_intervals_[k - 1] = gyro_intervals_[k];
@@ -59,13 +56,12 @@ void VisualInertialInitializer::drop_oldest() {
 
 ViInitStatus VisualInertialInitializer::add_frame(const TrackedFrame& frame, int64_t t_imu_ns, const ImuSampleBuffer& imu) {
   const int n = sfm_.frames();
-  Eigen::Matrix3d R_b0_b = Eigen::Matrix3d::Identity();
   AlignmentInterval interval;
   GyroInterval gyro;
   if (n > 0) {
     if (t_imu_ns <= t_ns_[n - 1]) return ViInitStatus::kRejected;
     if (static_cast<double>(t_imu_ns - t_ns_[n - 1]) * 1e-9 < config_.min_frame_spacing_s) return ViInitStatus::kSkipped;
-    // About a zero bias: the moving start knows no gyro bias yet (the smoother estimates it).
+    // About a zero bias; an attempt corrects to its estimate to first order (set_gyro_rotations).
     if (!imu.preintegrate(t_ns_[n - 1], t_imu_ns, ImuBias{}, preintegrator_)) return ViInitStatus::kRejected;
     interval.dt_s = preintegrator_.dt_s();
     interval.alpha = preintegrator_.delta_p();
@@ -74,23 +70,17 @@ ViInitStatus VisualInertialInitializer::add_frame(const TrackedFrame& frame, int
     gyro.dR_dbg = preintegrator_.dR_dbg();
     gyro.dv_dbg = preintegrator_.dv_dbg();
     gyro.dp_dbg = preintegrator_.dp_dbg();
-    R_b0_b = R_b0_b_[n - 1] * preintegrator_.delta_R();
   }
-  if (n == sfm_.max_frames()) {
-    const Eigen::Matrix3d R_b1_b0 = R_b0_b_[1].transpose();
-    drop_oldest();
-    R_b0_b = R_b1_b0 * R_b0_b;  // w.r.t. the new first frame, as drop_oldest() did for the others
-  }
+  if (n == sfm_.max_frames()) drop_oldest();
   const int k = sfm_.frames();
   std::size_t m = 0;
   for (const TrackedFeature& f : frame.features) {
     if (m == scratch_.size()) break;
     scratch_[m++] = SfmObservation{f.id, f.xy};
   }
-  // R_c0_ck = R_c_i R_b0_bk R_i_c.
-  sfm_.add_frame(R_i_c_.transpose() * R_b0_b * R_i_c_, std::span<const SfmObservation>(scratch_.data(), m));
+  // The rotation is given at each attempt, integrated from the intervals (set_gyro_rotations).
+  sfm_.add_frame(Eigen::Matrix3d::Identity(), std::span<const SfmObservation>(scratch_.data(), m));
   t_ns_[k] = t_imu_ns;
-  R_b0_b_[k] = R_b0_b;
   if (k > 0) {
     intervals_[k - 1] = interval;
     gyro_intervals_[k - 1] = gyro;

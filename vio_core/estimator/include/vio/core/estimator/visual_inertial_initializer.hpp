@@ -123,7 +123,6 @@ class VisualInertialInitializer {
   ImuPreintegrator preintegrator_;
   std::vector<SfmObservation> scratch_;
   int64_t t_ns_[kAlignmentMaxFrames] = {};
-  Eigen::Matrix3d R_b0_b_[kAlignmentMaxFrames];   // body rotation of frame k w.r.t. the first frame's
   AlignmentInterval intervals_[kAlignmentMaxFrames];  // k -> k+1
   GyroInterval gyro_intervals_[kAlignmentMaxFrames];  // k -> k+1
   AlignmentInterval corrected_[kAlignmentMaxFrames];  // intervals_ with the estimated gyro bias
