@@ -6,6 +6,7 @@
 
 #include <Eigen/Dense>
 
+#include "vio/core/estimator/huber_loss.hpp"
 #include "vio/core/imu/so3.hpp"
 
 namespace vio::core {
@@ -281,19 +282,13 @@ void RotationAidedSfm::for_each_residual(int l, F&& f) const {
   }
 }
 
-namespace {
-// Huber weight and cost at threshold k (Huber 1964): quadratic inside, linear outside.
-double huber_weight(double r, double k) { return r <= k ? 1.0 : k / r; }
-double huber_cost(double r, double k) { return r <= k ? 0.5 * r * r : k * (r - 0.5 * k); }
-}  // namespace
-
 double RotationAidedSfm::ba_cost() const {
   const double k = config_.inlier_threshold_rad;
   double cost = 0.0;
   for (int l = 0; l < landmark_count_; ++l) {
     if (!landmarks_[static_cast<std::size_t>(l)].valid) continue;
     for_each_residual(l, [&](int, const Eigen::Vector3d& e, const Eigen::Matrix3d&, const Eigen::Matrix3d&) {
-      cost += huber_cost(e.norm(), k);
+      cost += 0.5 * huber_cost(e.squaredNorm(), k);
     });
   }
   return cost;
@@ -317,7 +312,7 @@ void RotationAidedSfm::ba_build(double lambda) {
     W_index_[0] = 0;
     int blocks = 1;
     for_each_residual(l, [&](int k, const Eigen::Vector3d& e, const Eigen::Matrix3d& J_b, const Eigen::Matrix3d& J_X) {
-      const double w = huber_weight(e.norm(), kh);
+      const double w = huber_weight(e.squaredNorm(), kh);
       H_ll.noalias() += w * J_X.transpose() * J_X;
       b_l.noalias() += w * J_X.transpose() * e;
       H.block<3, 3>(0, 0).noalias() += w * J_b.transpose() * J_b;
@@ -353,7 +348,7 @@ void RotationAidedSfm::ba_landmark_steps(double lambda) {
     Eigen::Matrix3d H_ll = Eigen::Matrix3d::Zero();
     Eigen::Vector3d rhs = Eigen::Vector3d::Zero();
     for_each_residual(l, [&](int k, const Eigen::Vector3d& e, const Eigen::Matrix3d& J_b, const Eigen::Matrix3d& J_X) {
-      const double w = huber_weight(e.norm(), kh);
+      const double w = huber_weight(e.squaredNorm(), kh);
       H_ll.noalias() += w * J_X.transpose() * J_X;
       Eigen::Vector3d de = J_b * dx_.segment<3>(0);
       if (k > 0) de.noalias() -= J_X * dx_.segment<3>(3 * k);

@@ -7,6 +7,7 @@
 
 #include <Eigen/Cholesky>
 
+#include "vio/core/estimator/huber_loss.hpp"
 #include "vio/core/estimator/inverse_depth_reprojection.hpp"
 #include "vio/core/imu/so3.hpp"
 
@@ -57,11 +58,6 @@ Vector6d pose_part(const Eigen::VectorXd& x, int a) {
   v << x.segment<3>(kStateDim * a + kRot), x.segment<3>(kStateDim * a + kPos);
   return v;
 }
-
-// Huber on the squared whitened norm s: rho(s) = s below k^2, 2 k sqrt(s) - k^2 above; the IRLS
-// weight is rho'(s) (Triggs et al., "Bundle adjustment - a modern synthesis", 2000, section 3.3).
-double huber_cost(double s, double k) { return s <= k * k ? s : 2.0 * k * std::sqrt(s) - k * k; }
-double huber_weight(double s, double k) { return s <= k * k ? 1.0 : k / std::sqrt(s); }
 
 Eigen::Isometry3d body_to_world(const BodyPose& x) {
   Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
