@@ -111,7 +111,6 @@ bool VisualInertialInitializer::attempt() {
   ++attempts_;
   const int K = sfm_.frames();
   const bool with_bias = config_.estimate_gyro_bias;
-  last_gyro_bias_rps_.setZero();
   last_alignment_ = VisualInertialAlignmentResult{};
   last_gyro_bias_significance_ = 0.0;
   Eigen::Vector3d bg = Eigen::Vector3d::Zero();
@@ -125,13 +124,9 @@ bool VisualInertialInitializer::attempt() {
     if (!r.ok) break;
     bg += r.bias_change;
     bg_covariance = r.bias_covariance;
-    if (!(bg.norm() <= config_.max_gyro_bias_rps)) {
-      last_gyro_bias_rps_ = bg;
-      return false;
-    }
+    if (!(bg.norm() <= config_.max_gyro_bias_rps)) return false;
     if (r.bias_change.norm() < 1e-3) break;  // 0.06 deg/s: below what one window resolves
   }
-  last_gyro_bias_rps_ = bg;
   const Eigen::LDLT<Eigen::Matrix3d> cov(bg_covariance);
   if (!bg.isZero() && cov.info() == Eigen::Success && cov.vectorD().minCoeff() > 0.0) {
     last_gyro_bias_significance_ = std::sqrt(bg.dot(cov.solve(bg)));

@@ -95,9 +95,8 @@ class VisualInertialInitializer {
   const VisualInertialInitialization& result() const { return result_; }
   const SfmSolution& last_sfm() const { return last_sfm_; }
   const VisualInertialAlignmentResult& last_alignment() const { return last_alignment_; }
-  // The last attempt's gyro bias estimate (zero when not estimated) and its Mahalanobis length
-  // (the test against min_gyro_bias_significance; the estimate is used only above it).
-  const Eigen::Vector3d& last_gyro_bias_rps() const { return last_gyro_bias_rps_; }
+  // The Mahalanobis length of the last attempt's gyro bias estimate (0 when not estimated): the test
+  // against min_gyro_bias_significance; the estimate is used (result().state.bias) only above it.
   double last_gyro_bias_significance() const { return last_gyro_bias_significance_; }
   int frames() const { return sfm_.frames(); }
 
@@ -126,7 +125,6 @@ class VisualInertialInitializer {
   AlignmentInterval intervals_[kAlignmentMaxFrames];  // k -> k+1
   GyroInterval gyro_intervals_[kAlignmentMaxFrames];  // k -> k+1
   AlignmentInterval corrected_[kAlignmentMaxFrames];  // intervals_ with the estimated gyro bias
-  Eigen::Vector3d last_gyro_bias_rps_ = Eigen::Vector3d::Zero();
   double last_gyro_bias_significance_ = 0.0;
   AlignmentFrame aligned_[kAlignmentMaxFrames];
   SfmSolution last_sfm_;
