@@ -7,7 +7,7 @@ target_sources(vio_firmware_app PRIVATE replay_sources.cpp replay_can_input.cpp 
 add_library(vio::firmware_app ALIAS vio_firmware_app)
 target_include_directories(vio_firmware_app PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(vio_firmware_app PUBLIC vio::firmware_pipeline vio::firmware_publisher vio::firmware_config
-  vio::firmware_health vio::firmware_can)
+  vio::firmware_health vio::firmware_can vio::firmware_estimator)
 target_link_libraries(vio_firmware_app PUBLIC vio::drivers_replay
   PRIVATE VioOpenCV::core vio::drivers_v4l2 vio::drivers_hid_imu vio::drivers_spi_imu vio::drivers_socketcan
     Threads::Threads)

@@ -233,6 +233,7 @@ int run(const vio::firmware::CliOptions& opt) {
     s.wheel_speeds_dropped = counters.wheel_speeds_dropped;
     s.reprojection_rms_px_mean = counters.reprojection_rms_px_mean;
     s.reprojection_rms_px_recent = counters.reprojection_rms_px_recent;
+    s.solves = counters.solves;
     s.data_span_s = sources.data_span_s(s.pipeline, s.wall_s);
     if (recorder) s.recording = recorder->stats();
     firmware::fill_process_figures(s);

@@ -111,6 +111,11 @@ std::string to_json(const RunStats& s) {
   }
   o << "  \"reprojection_rms_px\": {\"mean\": " << num(s.reprojection_rms_px_mean)
     << ", \"recent\": " << num(s.reprojection_rms_px_recent) << "},\n";
+  const SmootherSolveCounts& sv = s.solves;
+  o << "  \"smoother_solves\": {\"count\": " << sv.solves << ", \"iterations_mean\": "
+    << (sv.solves > 0 ? num(static_cast<double>(sv.iterations) / static_cast<double>(sv.solves)) : "null")
+    << ", \"converged\": " << sv.converged << ", \"iteration_limit\": " << sv.iteration_limit
+    << ", \"time_budget\": " << sv.time_budget << ", \"no_descent\": " << sv.no_descent << "},\n";
   o << "  \"reset_count\": " << s.estimator_resets << ",\n";
   // Inbound CAN (firmware/can/README.md "Commands"): every received VIO_Command is either answered
   // (accepted + rejected + unknown + malformed = acks), ignored (can.commands: false) or dropped.
@@ -183,6 +188,14 @@ std::string to_summary(const RunStats& s) {
       s.dynamic_start ? "dynamic start: structure from motion + alignment" : s.moving_start ? "moving start" : "static";
   o << "init:   " << (s.init_time_s >= 0 ? num(s.init_time_s) + " s after the first IMU sample (" + init_mode + ")" : "never")
     << "\n";
+  if (s.solves.solves > 0) {
+    const double n = static_cast<double>(s.solves.solves);
+    auto share = [n](std::uint64_t k) { return num(100.0 * static_cast<double>(k) / n); };
+    o << "solves: " << s.solves.solves << ", " << num(static_cast<double>(s.solves.iterations) / n)
+      << " iterations each on average; " << share(s.solves.converged) << " % converged, " << share(s.solves.iteration_limit)
+      << " % at the iteration cap, " << share(s.solves.time_budget) << " % at the time budget, "
+      << share(s.solves.no_descent) << " % without descent\n";
+  }
   o << "td:     " << num(s.time_offset_ms) << " ms camera -> IMU"
     << (s.time_offset_sigma_ms >= 0 ? " (online estimate, sigma " + num(s.time_offset_sigma_ms) + " ms)" : " (calibration)")
     << (s.time_offset_clamps > 0 ? ", held at its bound in " + std::to_string(s.time_offset_clamps) + " steps" : "") << "\n";

@@ -11,6 +11,7 @@
 #include "vio/firmware/can_inbound_receiver.hpp"
 #include "vio/firmware/pose_publisher.hpp"
 #include "vio/firmware/sensor_pipeline.hpp"
+#include "vio/firmware/smoother_solve_counts.hpp"
 #include "vio/rt/latency_histogram.hpp"
 
 namespace vio::firmware {
@@ -39,6 +40,7 @@ struct RunStats {
   // RMS reprojection error after each solve, px: mean over the used frames, and the last ~5 s.
   double reprojection_rms_px_mean = 0.0;
   double reprojection_rms_px_recent = 0.0;
+  SmootherSolveCounts solves;  // how the smoother's solves ended
   // A replay at maximum speed: every hand-off waits for the stage after it, so the IMU -> CAN
   // figures include that queueing and say nothing about real-time latency.
   bool lossless = false;

@@ -18,10 +18,25 @@ TEST(RunStats, JsonHasEveryKeyScriptsRelyOn) {
                           "pose_rate_hz", "can_frames_out", "can_frames_failed", "latency_imu_to_can_us",
                           "frame_processing_ms", "frame_cpu_ms", "cpu_s", "wall_s", "peak_rss_mb", "init_time_s", "reset_count",
                           "status_share", "init_mode", "time_offset_ms", "time_offset_sigma_ms", "time_offset_clamps", "extrinsic_correction",
-                          "reprojection_rms_px"}) {
+                          "reprojection_rms_px", "smoother_solves"}) {
     EXPECT_NE(json.find(std::string("\"") + key + "\":"), std::string::npos) << key << " missing in\n" << json;
   }
   EXPECT_NE(json.find("\"init_mode\": \"static\""), std::string::npos) << json;
+}
+
+TEST(RunStats, SmootherSolvesSayHowTheSolvesEnded) {
+  RunStats s;
+  EXPECT_NE(to_json(s).find("\"smoother_solves\": {\"count\": 0, \"iterations_mean\": null,"), std::string::npos)
+      << to_json(s);
+  s.solves = {4, 18, 1, 2, 1, 0};
+  EXPECT_NE(to_json(s).find("\"smoother_solves\": {\"count\": 4, \"iterations_mean\": 4.5, \"converged\": 1, "
+                            "\"iteration_limit\": 2, \"time_budget\": 1, \"no_descent\": 0}"),
+            std::string::npos)
+      << to_json(s);
+  EXPECT_NE(to_summary(s).find("solves: 4, 4.5 iterations each on average; 25 % converged, 50 % at the iteration cap, "
+                               "25 % at the time budget, 0 % without descent"),
+            std::string::npos)
+      << to_summary(s);
 }
 
 TEST(RunStats, InitModeSaysHowTheEstimatorStarted) {

@@ -1,5 +1,6 @@
 // The smoother on the synthetic scenario of estimator_scenario.hpp: it must stay close to the truth
 // where IMU dead reckoning from the same start drifts away, in mono and stereo, with a bounded window.
+#include <array>
 #include <cstdio>
 
 #include <gtest/gtest.h>
@@ -35,6 +36,7 @@ struct RunResult {
   double extrinsic_rotation_error_deg = 0.0;
   double extrinsic_translation_error_m = 0.0;
   Eigen::Matrix<double, 6, 1> extrinsic_sigma = Eigen::Matrix<double, 6, 1>::Zero();
+  std::array<int, 5> stops{};  // updates by SolveStop
 };
 
 // The calibration the smoother is given: the scenario's with cam0's T_i_c turned by R_err and moved
@@ -89,6 +91,7 @@ RunResult run(test::ScenarioOptions o, double duration_s, SmootherConfig cfg = {
       EXPECT_EQ(u.rejection, FrameRejection::kNone);
       solve_ms += u.solve_ms;
       iterations += u.iterations;
+      r.stops[static_cast<std::size_t>(u.stop)] += 1;
       ++updates;
       r.max_frames = std::max(r.max_frames, sm.frames());
       if (t - t0 > 2'000'000'000) r.min_observed = std::min(r.min_observed, u.observed_landmarks);
@@ -149,6 +152,12 @@ TEST(SlidingWindowSmoother, MonocularStaysOnTheTrajectory) {
   EXPECT_LE(r.max_frames, SmootherConfig{}.window_keyframes + 1);
   EXPECT_GT(r.marginalized, 10);
   EXPECT_GT(r.min_observed, 20);
+  // Every update solved and ended converged or at the cap (the budget is lifted here, and none ends
+  // without descent). Here 119 converged, 180 at the cap of 6.
+  EXPECT_EQ(r.stops[static_cast<std::size_t>(SolveStop::kNone)] + r.stops[static_cast<std::size_t>(SolveStop::kNoDescent)] +
+                r.stops[static_cast<std::size_t>(SolveStop::kTimeBudget)],
+            0);
+  EXPECT_GT(r.stops[static_cast<std::size_t>(SolveStop::kConverged)], 0);
   // The gyro bias is observable from vision + IMU within 15 s.
   EXPECT_LT((r.final_gyro_bias - o.gyro_bias).norm(), 1e-3);
 }
@@ -266,18 +275,20 @@ TEST(SlidingWindowSmoother, TimeBudgetBoundsTheIterations) {
   SmootherConfig c;
   c.time_budget_ms = 0.0;
   SlidingWindowSmoother sm(c, sc.noise(), sc.cam0());
-  int updates = 0, max_iterations = 0;
+  int updates = 0, max_iterations = 0, budget_stops = 0;
   for (int64_t t = 900'000'000; t <= 3'000'000'000; t += 5'000'000) {
     sm.add_imu(sc.imu(t));
     if (t == 1'000'000'000) sm.initialize(sc.truth(t), test::scenario_initial_covariance());
     if (t > 1'000'000'000 && t % 50'000'000 == 0) {
       const SmootherUpdate u = sm.add_frame(sc.frame(t));
       max_iterations = std::max(max_iterations, u.iterations);
+      budget_stops += u.stop == SolveStop::kTimeBudget ? 1 : 0;
       ++updates;
     }
   }
   EXPECT_EQ(updates, 40);
   EXPECT_EQ(max_iterations, 1);
+  EXPECT_GT(budget_stops, 30) << "reported as stopped by the budget (not converged in one iteration)";
   EXPECT_LT((sm.newest().nav.p_w - sc.truth(sm.newest().nav.t_ns).nav.p_w).norm(), 0.3);
 }
 

@@ -393,6 +393,7 @@ void VisualInertialEstimator::use_tracked(const core::TrackedFrame& tracked) noe
   }
   const std::uint64_t used = frames_used_.fetch_add(1, std::memory_order_relaxed) + 1;
   if (u.keyframe) keyframes_.fetch_add(1, std::memory_order_relaxed);
+  count_solve(u);
   // Only this thread writes them: load + store, no read-modify-write needed.
   reprojection_rms_sum_px_.store(reprojection_rms_sum_px_.load(std::memory_order_relaxed) + u.reprojection_rms_px,
                                  std::memory_order_relaxed);
@@ -414,6 +415,19 @@ void VisualInertialEstimator::use_tracked(const core::TrackedFrame& tracked) noe
       u.observed_landmarks >= config_.min_tracking_landmarks ? EstimatorStatus::tracking : EstimatorStatus::inertial_only;
   publish(x.nav, x.bias, smoother_.newest_covariance(), status, static_cast<std::uint32_t>(tracked.features.size()),
           static_cast<std::uint32_t>(u.observed_landmarks));
+}
+
+void VisualInertialEstimator::count_solve(const core::SmootherUpdate& u) noexcept {
+  if (u.stop == core::SolveStop::kNone) return;
+  solves_.fetch_add(1, std::memory_order_relaxed);
+  solve_iterations_.fetch_add(static_cast<std::uint64_t>(u.iterations), std::memory_order_relaxed);
+  switch (u.stop) {
+    case core::SolveStop::kConverged: solves_converged_.fetch_add(1, std::memory_order_relaxed); break;
+    case core::SolveStop::kIterationLimit: solves_iteration_limit_.fetch_add(1, std::memory_order_relaxed); break;
+    case core::SolveStop::kTimeBudget: solves_time_budget_.fetch_add(1, std::memory_order_relaxed); break;
+    case core::SolveStop::kNoDescent: solves_no_descent_.fetch_add(1, std::memory_order_relaxed); break;
+    case core::SolveStop::kNone: break;
+  }
 }
 
 double VisualInertialEstimator::init_time_s() const noexcept {
@@ -447,6 +461,12 @@ VisualInertialEstimatorCounters VisualInertialEstimator::counters() const noexce
   c.reprojection_rms_px_mean =
       c.frames_used > 0 ? reprojection_rms_sum_px_.load(std::memory_order_relaxed) / static_cast<double>(c.frames_used) : 0.0;
   c.reprojection_rms_px_recent = reprojection_rms_recent_px_.load(std::memory_order_relaxed);
+  c.solves.solves = solves_.load(std::memory_order_relaxed);
+  c.solves.iterations = solve_iterations_.load(std::memory_order_relaxed);
+  c.solves.converged = solves_converged_.load(std::memory_order_relaxed);
+  c.solves.iteration_limit = solves_iteration_limit_.load(std::memory_order_relaxed);
+  c.solves.time_budget = solves_time_budget_.load(std::memory_order_relaxed);
+  c.solves.no_descent = solves_no_descent_.load(std::memory_order_relaxed);
   return c;
 }
 

@@ -738,13 +738,17 @@ void SlidingWindowSmoother::optimize(SmootherUpdate& u) {
   u.cost_before = cost;
   auto iteration_start = std::chrono::steady_clock::now();
   std::chrono::steady_clock::duration last_iteration{0};
+  u.stop = SolveStop::kIterationLimit;  // unless the loop ends otherwise
   for (int it = 0; it < config_.max_iterations; ++it) {
     const auto now = std::chrono::steady_clock::now();
     if (it > 0) {
       last_iteration = now - iteration_start;
       // Do not start an iteration that would end after the budget (it takes about as long as the
       // last one did).
-      if (now + last_iteration > deadline_) break;
+      if (now + last_iteration > deadline_) {
+        u.stop = SolveStop::kTimeBudget;
+        break;
+      }
     }
     iteration_start = now;
     ++u.iterations;
@@ -761,7 +765,10 @@ void SlidingWindowSmoother::optimize(SmootherUpdate& u) {
     auto dx = dx_.head(D);
     dx = -b_.head(D);
     llt.solveInPlace(dx);
-    if (!dx.allFinite()) break;
+    if (!dx.allFinite()) {
+      u.stop = SolveStop::kNoDescent;
+      break;
+    }
     // Back up, step (frames, then depths by back-substitution), evaluate.
     for (int k = 0; k < frames_; ++k) states_backup_[static_cast<std::size_t>(k)] = states_[static_cast<std::size_t>(k)];
     td_backup_s_ = td_s_;
@@ -795,7 +802,10 @@ void SlidingWindowSmoother::optimize(SmootherUpdate& u) {
       cost = linearize(Scope::kAll);
       // Converged: the cost barely moves, or the step is below 0.01 mm / 0.01 mrad (the noise floor
       // of a window is far above either).
-      if (decrease < kMinRelativeDecrease * new_cost || dx.lpNorm<Eigen::Infinity>() < kMinStep) break;
+      if (decrease < kMinRelativeDecrease * new_cost || dx.lpNorm<Eigen::Infinity>() < kMinStep) {
+        u.stop = SolveStop::kConverged;
+        break;
+      }
       if (it + 1 < config_.max_iterations) assemble(lambda);
     } else {
       // Rejected: back to the linearisation point, whose linearisation is still stored; only the
@@ -809,7 +819,10 @@ void SlidingWindowSmoother::optimize(SmootherUpdate& u) {
         landmarks_[static_cast<std::size_t>(linearized_[static_cast<std::size_t>(k)])].rho = rho_backup_[static_cast<std::size_t>(k)];
       }
       lambda *= 10.0;
-      if (lambda > kMaxLambda) break;
+      if (lambda > kMaxLambda) {
+        u.stop = SolveStop::kNoDescent;
+        break;
+      }
       if (it + 1 < config_.max_iterations) assemble(lambda);
     }
   }

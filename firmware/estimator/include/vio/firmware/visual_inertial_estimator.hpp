@@ -51,6 +51,7 @@
 #include "vio/core/imu/static_initializer.hpp"
 #include "vio/firmware/sample_sink.hpp"
 #include "vio/firmware/state_snapshot.hpp"
+#include "vio/firmware/smoother_solve_counts.hpp"
 #include "vio/firmware/visual_front_end_stage.hpp"
 #include "vio/firmware/wheel_speed_observer.hpp"
 #include "vio/rt/latest_value.hpp"
@@ -107,6 +108,7 @@ struct VisualInertialEstimatorCounters {
   // frames and its recent level (an exponential average over about 5 s of frames).
   double reprojection_rms_px_mean = 0.0;
   double reprojection_rms_px_recent = 0.0;
+  SmootherSolveCounts solves;
 };
 
 // Also the CAN receive thread's WheelSpeedObserver: each VIO_WheelSpeed reaches the estimator thread
@@ -191,6 +193,7 @@ class VisualInertialEstimator final : public SampleSink, public WheelSpeedObserv
   void publish_online_calibration();
   Eigen::Matrix<double, 6, 1> load_extrinsic(int first) const noexcept;
   void publish_dead_reckoning();
+  void count_solve(const core::SmootherUpdate& u) noexcept;
   void use(const FrontEndResult& r) noexcept;
   void use_tracked(const core::TrackedFrame& tracked) noexcept;
   void publish(const core::NavState& nav, const core::ImuBias& bias, const core::Matrix15d& cov, EstimatorStatus status,
@@ -235,6 +238,8 @@ class VisualInertialEstimator final : public SampleSink, public WheelSpeedObserv
       inertial_only_published_{0}, moving_starts_{0}, dynamic_starts_{0}, dynamic_init_attempts_{0}, frames_frozen_{0},
       imu_saturated_{0}, imu_breaks_{0};
   std::atomic<double> reprojection_rms_sum_px_{0.0}, reprojection_rms_recent_px_{0.0};
+  std::atomic<std::uint64_t> solves_{0}, solve_iterations_{0}, solves_converged_{0}, solves_iteration_limit_{0},
+      solves_time_budget_{0}, solves_no_descent_{0};
 };
 
 }  // namespace vio::firmware

@@ -93,11 +93,18 @@ enum class FrameRejection {
   kImuGap,           // it does, across a hole longer than SmootherConfig::max_imu_gap_s
 };
 
+// Why an update's Levenberg-Marquardt loop ended: converged (the cost or the step below the
+// tolerances), or cut short by SmootherConfig::max_iterations or time_budget_ms, or without descent
+// (the damping grew past its bound with no step lowering the cost, or a step was not finite).
+// kNone: no solve (the frame was rejected).
+enum class SolveStop : std::uint8_t { kNone, kConverged, kIterationLimit, kTimeBudget, kNoDescent };
+
 struct SmootherUpdate {
   int64_t t_ns = 0;                  // frame time on the IMU clock (camera time + td)
   FrameRejection rejection = FrameRejection::kNone;
   bool keyframe = false;
   int iterations = 0;
+  SolveStop stop = SolveStop::kNone;
   double cost_before = 0.0;
   double cost_after = 0.0;
   int active_landmarks = 0;          // landmarks in the optimisation
