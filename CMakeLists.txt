@@ -10,6 +10,8 @@ option(VIO_BUILD_TESTS "Build the test suite" ON)
 option(VIO_BUILD_BENCHMARKS "Build the Google Benchmark programs" ON)
 set(VIO_TEST_LABELS "" CACHE STRING
   "Build and register only the test programs of these CTest labels (e.g. 'unit'); empty: all")
+set(VIO_TEST_PROGRAMS "" CACHE STRING
+  "Test programs built and registered whatever their label (VIO_TEST_LABELS), e.g. a few fault cases")
 set(VIO_TEST_COMPILE_OPTIONS "" CACHE STRING "Extra compile options of the test programs (e.g. '-O1;-g0')")
 set(VIO_TEST_MODULES "" CACHE STRING
   "Build only the tests of these layers (rt hal drivers vio_core firmware tools); empty: all")

@@ -35,25 +35,30 @@ test-hil: build
 
 # TSan: the `unit` tests of the layers with threads (rt, hal, drivers, firmware; the preset's
 # VIO_TEST_MODULES): vio_core and tools start none, and ThreadSanitizer reports only races between
-# threads, so their single-threaded numerics run under ASan+UBSan instead.
+# threads, so their single-threaded numerics run under ASan+UBSan instead. Also (VIO_TEST_PROGRAMS,
+# both sanitizer presets) the two pipeline-level fault cases: bad IMU stamps and a CAN bus that
+# refuses frames, through every thread of the pipeline and the publisher (8-11 s each here under
+# TSan). The visual-inertial fault cases pass under TSan too (-DVIO_TEST_LABELS='unit;faults': 13
+# passed, the paced one skips itself, 10.5 min), too long for CI's budget.
 test-tsan: deps
 	@echo "== make $@: start $$(date -u +%T)"
 	cmake --preset tsan
 	cmake --build --preset tsan -j $(JOBS)
-	ctest --preset tsan -j $(JOBS) -L unit
+	ctest --preset tsan -j $(JOBS) -L 'unit|faults'
 
 # ASan+UBSan: the `unit` tests, less the smoother's synthetic accuracy scenarios for the time offset,
 # the extrinsic and the wheel speed (1.5-3 min each here, 815 test-seconds together; the same code
 # runs here in the allocation runs, SmootherAlloc.*, with each of those options on). The sanitizer and
-# cross presets build only the `unit` programs (VIO_TEST_LABELS). The fault matrix passes here too
-# (configure with -DVIO_TEST_LABELS='unit;faults', then `ctest --preset asan -L faults`: 17 passed, the
-# paced one skips itself), but it made CI 84 of its 90 minutes, so it is not run by default; the long
+# cross presets build only the `unit` programs (VIO_TEST_LABELS) and the two cheap fault cases
+# (VIO_TEST_PROGRAMS). The whole fault matrix passes here too (configure with
+# -DVIO_TEST_LABELS='unit;faults', then `ctest --preset asan -L faults`: 17 passed, the paced one
+# skips itself), but it made CI 84 of its 90 minutes, so it is not run by default; the long
 # `e2e` accuracy replays stay in the release preset only (about 10x slower here).
 test-asan: deps
 	@echo "== make $@: start $$(date -u +%T)"
 	cmake --preset asan
 	cmake --build --preset asan -j $(JOBS)
-	ctest --preset asan -j $(JOBS) -L unit \
+	ctest --preset asan -j $(JOBS) -L 'unit|faults' \
 	  -E '^(SlidingWindowSmoother\.(EstimatesTheCameraImuTimeOffsetOnline|TimeOffsetStaysWithinItsHardBound|Refines[A-Za-z]+)|SmootherWheelSpeed\.(FixesTheScaleOfAMonocularDrive|WorksWithoutTheNonHolonomicFactor|AWrongWheelScaleDragsTheTrajectoryScale|AHoleInTheFeedLeavesThoseStatesWithoutTheFactor))$$'
 
 # Every parser's libFuzzer target for VIO_FUZZ_SECONDS (60 s) from its seed corpus; a finding fails.

@@ -63,7 +63,8 @@ endfunction()
 # split into property/value pairs. The fault matrix is label `faults` and long end-to-end replays
 # `e2e` (both run by the release preset; the sanitizer and cross presets run `unit`).
 # A program whose label is not in VIO_TEST_LABELS (when that is set) is defined but left out of `all`
-# and of CTest: the sanitizer and cross presets run only `unit`, so they need not compile the rest.
+# and of CTest: the sanitizer and cross presets run only `unit`, so they need not compile the rest,
+# except the programs named in VIO_TEST_PROGRAMS (the sanitizer presets' cheap fault cases).
 function(vio_add_test name)
   cmake_parse_arguments(A "" "TIMEOUT" "LABELS;SOURCES;LIBS" ${ARGN})
   add_executable(${name} ${A_SOURCES})
@@ -74,7 +75,7 @@ function(vio_add_test name)
   # (-O2 -g1: where a report points, with lines), and the test sources, more than half of an
   # ASan+UBSan build's compile time, compile about 40 % faster.
   target_compile_options(${name} PRIVATE ${VIO_TEST_COMPILE_OPTIONS})
-  if(VIO_TEST_LABELS AND NOT A_LABELS IN_LIST VIO_TEST_LABELS)
+  if(VIO_TEST_LABELS AND NOT A_LABELS IN_LIST VIO_TEST_LABELS AND NOT name IN_LIST VIO_TEST_PROGRAMS)
     set_target_properties(${name} PROPERTIES EXCLUDE_FROM_ALL TRUE)
     return()
   endif()
