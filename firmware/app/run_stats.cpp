@@ -190,8 +190,13 @@ std::string to_summary(const RunStats& s) {
     << "\n";
   if (s.solves.solves > 0) {
     const double n = static_cast<double>(s.solves.solves);
-    auto share = [n](std::uint64_t k) { return num(100.0 * static_cast<double>(k) / n); };
-    o << "solves: " << s.solves.solves << ", " << num(static_cast<double>(s.solves.iterations) / n)
+    auto one_decimal = [](double v) {
+      char buf[32];
+      std::snprintf(buf, sizeof buf, "%.1f", v);
+      return std::string(buf);
+    };
+    auto share = [&](std::uint64_t k) { return one_decimal(100.0 * static_cast<double>(k) / n); };
+    o << "solves: " << s.solves.solves << ", " << one_decimal(static_cast<double>(s.solves.iterations) / n)
       << " iterations each on average; " << share(s.solves.converged) << " % converged, " << share(s.solves.iteration_limit)
       << " % at the iteration cap, " << share(s.solves.time_budget) << " % at the time budget, "
       << share(s.solves.no_descent) << " % without descent\n";

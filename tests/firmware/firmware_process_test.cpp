@@ -239,4 +239,10 @@ TEST(FirmwareProcess, OnlineExtrinsicReachesTheStatistics) {
   EXPECT_EQ(json_number(json, "observed_rotation_deg"), 0.0) << json;
   EXPECT_NE(summary.find("T_i_c:  online estimate"), std::string::npos) << summary;
   EXPECT_EQ(summary.find("recalibrate"), std::string::npos) << summary;
+  // How the smoother's solves ended reaches both too: one solve per frame after the start.
+  const std::string solves_key = "\"smoother_solves\": {\"count\": ";
+  const std::size_t at = json.find(solves_key);
+  ASSERT_NE(at, std::string::npos) << json;
+  EXPECT_GT(std::stod(json.substr(at + solves_key.size())), 50.0) << json;
+  EXPECT_NE(summary.find("solves: "), std::string::npos) << summary;
 }

@@ -33,8 +33,8 @@ TEST(RunStats, SmootherSolvesSayHowTheSolvesEnded) {
                             "\"iteration_limit\": 2, \"time_budget\": 1, \"no_descent\": 0}"),
             std::string::npos)
       << to_json(s);
-  EXPECT_NE(to_summary(s).find("solves: 4, 4.5 iterations each on average; 25 % converged, 50 % at the iteration cap, "
-                               "25 % at the time budget, 0 % without descent"),
+  EXPECT_NE(to_summary(s).find("solves: 4, 4.5 iterations each on average; 25.0 % converged, 50.0 % at the iteration cap, "
+                               "25.0 % at the time budget, 0.0 % without descent"),
             std::string::npos)
       << to_summary(s);
 }
