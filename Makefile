@@ -38,8 +38,9 @@ test-hil: build
 # threads, so their single-threaded numerics run under ASan+UBSan instead. Also (VIO_TEST_PROGRAMS,
 # both sanitizer presets) the two pipeline-level fault cases: bad IMU stamps and a CAN bus that
 # refuses frames, through every thread of the pipeline and the publisher (8-11 s each here under
-# TSan). The visual-inertial fault cases pass under TSan too (-DVIO_TEST_LABELS='unit;faults': 13
-# passed, the paced one skips itself, 10.5 min), too long for CI's budget.
+# TSan). The visual-inertial IMU and camera-input fault cases pass under TSan too
+# (-DVIO_TEST_LABELS='unit;faults': 12 passed, the paced one skips itself; 10.5 min with the two
+# above), too long for CI's budget.
 test-tsan: deps
 	@echo "== make $@: start $$(date -u +%T)"
 	cmake --preset tsan
