@@ -99,6 +99,13 @@ add_dependencies(wheel_speed_replay_test vio-firmware)
 target_compile_definitions(wheel_speed_replay_test PRIVATE VIO_FIRMWARE_BIN="$<TARGET_FILE:vio-firmware>"
   $<$<BOOL:${CMAKE_CROSSCOMPILING}>:VIO_CROSSCOMPILING=1>)
 
+# The same recording replayed twice by the vio-firmware binary gives the same trajectory.
+vio_add_test(replay_determinism_test LABELS e2e SOURCES replay_determinism_test.cpp
+  LIBS vio::tools_sim vio::core_trajectory TIMEOUT 600)
+add_dependencies(replay_determinism_test vio-firmware)
+target_compile_definitions(replay_determinism_test PRIVATE VIO_FIRMWARE_BIN="$<TARGET_FILE:vio-firmware>"
+  $<$<BOOL:${CMAKE_CROSSCOMPILING}>:VIO_CROSSCOMPILING=1>)
+
 # Fault matrix, IMU timestamps: a vio-sim recording with dup/ooo/jump stamps replayed (skip mode)
 # through pipeline + InertialOnlyEstimator + PosePublisher -> FakeCanBus.
 vio_add_test(replay_timestamp_faults_test LABELS faults SOURCES replay_timestamp_faults_test.cpp

@@ -7,8 +7,6 @@
 // the published trajectory intact.
 #include <gtest/gtest.h>
 
-#include <algorithm>
-
 #include <fstream>
 #include <functional>
 #include <set>
@@ -331,11 +329,7 @@ TEST(VisualInertialCameraInputFaults, CameraImuTimeOffset20ms) {
   EXPECT_LT(online.time_offset_sigma_ms, 3.0);
   EXPECT_NEAR(online.time_offset_ms, -20.0, 3.0 * online.time_offset_sigma_ms);
   EXPECT_LT(online.time_offset_ms, -12.0);
-  // Not worse than the worse of the two other runs beyond 30 % + 1 cm: one run's ATE does not repeat
-  // (the front end reads the estimator's newest bias while both run). The run without the offset
-  // gave 0.031-0.044 m over four runs here, and 0.012-0.039 m with a 15 px KLT window, where a bound
-  // on that run alone failed on its lucky runs.
-  EXPECT_LT(online.f.r.ate_rmse_m, 1.3 * std::max(clean.f.r.ate_rmse_m, c.f.r.ate_rmse_m) + 0.01);
+  EXPECT_LT(online.f.r.ate_rmse_m, 1.3 * clean.f.r.ate_rmse_m + 0.01);
   std::printf("time offset: estimated %.2f ms (sigma %.2f) for -20 ms; ATE %.3f m online, %.3f m not estimated, "
               "%.3f m without the offset\n",
               online.time_offset_ms, online.time_offset_sigma_ms, online.f.r.ate_rmse_m, c.f.r.ate_rmse_m,
@@ -344,8 +338,8 @@ TEST(VisualInertialCameraInputFaults, CameraImuTimeOffset20ms) {
                   "never lost; no reset; tracking > 70 %; ATE < 0.5 m",
                   format("ATE rmse %.3f m without the offset; ", clean.f.r.ate_rmse_m) + vi_measured(c.f, c.counters.resets));
   fault_table_row("time: camera-IMU offset 20 ms, estimated online (estimate_time_offset)",
-                  "td within 3 sigma of -20 ms and below -12 ms, sigma < 3 ms; never lost; no reset; ATE < 1.3 x the worse "
-                  "of the runs without the offset or without estimation + 1 cm",
+                  "td within 3 sigma of -20 ms and below -12 ms, sigma < 3 ms; never lost; no reset; ATE < 1.3 x the run "
+                  "without the offset + 1 cm",
                   format("td %.2f ms (sigma %.2f); ATE rmse %.3f m (not estimated %.3f m, without the offset %.3f m); ",
                          online.time_offset_ms, online.time_offset_sigma_ms, online.f.r.ate_rmse_m, c.f.r.ate_rmse_m,
                          clean.f.r.ate_rmse_m) +

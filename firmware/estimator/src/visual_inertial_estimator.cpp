@@ -49,7 +49,7 @@ VisualInertialEstimator::VisualInertialEstimator(const VisualInertialEstimatorCo
       initializer_(with_gauge(config.static_init), noise),
       dynamic_initializer_(config.dynamic_init_config, noise, cam0),
       smoother_(config.smoother, noise, cam0, cam1),
-      front_end_(config.front_end, noise, cam0, cam1, out),
+      front_end_(config.front_end, noise, cam0, cam1),
       dead_reckoning_(smoother_.effective_noise()) {
   pending_.features.reserve(2 * config.front_end.detector.max_features + 16);
   publish_online_calibration();
@@ -74,7 +74,6 @@ void VisualInertialEstimator::publish_online_calibration() {
   td_sigma_ns_.store(static_cast<std::int64_t>(std::llround(smoother_.time_offset_sigma_s() * 1e9)),
                      std::memory_order_relaxed);
   td_clamps_.store(smoother_.time_offset_clamps(), std::memory_order_relaxed);
-  front_end_.set_time_offset_ns(td_ns);
 }
 
 VisualInertialEstimator::~VisualInertialEstimator() = default;
@@ -86,6 +85,7 @@ void VisualInertialEstimator::publish(const core::NavState& nav, const core::Imu
   s.tracked_features = tracked;
   s.inliers = inliers;
   out_.publish(s);
+  published_gyro_bias_rps_ = bias.gyro_rps;
 }
 
 void VisualInertialEstimator::start_smoother(const core::WindowState& x0, const core::Matrix15d& covariance) {
@@ -324,10 +324,13 @@ void VisualInertialEstimator::publish_dead_reckoning() {
 void VisualInertialEstimator::on_frame(const hal::Frame& frame) noexcept {
   front_end_.process(frame, 0);
   use(front_end_.result(0));
+  front_end_.after_result(published_gyro_bias_rps_, td_ns_.load(std::memory_order_relaxed));
 }
 
 void VisualInertialEstimator::on_frame_result(std::int64_t /*t_ns*/, std::size_t slot) noexcept {
   use(front_end_.result(slot));
+  // Before the pipeline gives the slot back (VisualFrontEndStage: why this orders the two threads).
+  front_end_.after_result(published_gyro_bias_rps_, td_ns_.load(std::memory_order_relaxed));
 }
 
 void VisualInertialEstimator::use(const FrontEndResult& r) noexcept {

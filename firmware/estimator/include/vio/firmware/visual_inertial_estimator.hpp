@@ -209,6 +209,7 @@ class VisualInertialEstimator final : public SampleSink, public WheelSpeedObserv
   bool front_end_threaded_ = false;
   core::ImuPropagator dead_reckoning_;
   core::SmootherUpdate last_update_;
+  Eigen::Vector3d published_gyro_bias_rps_ = Eigen::Vector3d::Zero();  // of the newest published state
   core::WindowState last_good_;  // newest state that passed the divergence check
 
   bool started_ = false;           // the smoother has a window
